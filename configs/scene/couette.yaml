@@ -1,0 +1,21 @@
+# @package _global_
+# The conceptual channel with no bodies: start-up Couette flow, for checking the fluid.
+# Steady state after a few H^2/nu = 0.09 s.
+duration: 0.3
+dt: 1.0e-3
+
+scene:
+  name: couette
+  domain:
+    kind: channel
+    Lx: 600.0e-6
+    H: 300.0e-6
+    Nx: 128
+    Nz: 64
+  fluid:
+    rho: 998.3
+    nu: 1.004e-6
+    advection: true
+  lid:
+    U: 1.0e-3
+  initial_flow: rest

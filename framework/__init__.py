@@ -1,0 +1,16 @@
+"""biofilm-ib: an immersed-boundary particle model of biofilm in sheared channel flow.
+
+The core knows no concrete solver, kernel or law: those are plugins found through
+``framework.registry``.  The Python API is ``compose(overrides)`` and ``run(cfg, outdir)``.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("biofilm-ib")
+except PackageNotFoundError:  # running from a checkout that is not installed
+    __version__ = "0.0.0+unknown"
+
+from framework.api import compose, run  # noqa: E402
+
+__all__ = ["__version__", "compose", "run"]

@@ -1,0 +1,106 @@
+"""Measured shear modulus of the random spring network, linking ``G`` (Pa) to link stiffness.
+
+A link of stiffness ``kappa`` (tension per unit stretch: N/m in 3D, N/m per m of depth = Pa in
+2D) makes a network whose small-strain shear modulus is ``G = C kappa d0**(2 - dim)``.  For the
+triangular nearest-neighbour network ``C = sqrt(3)/4``; the perturbed, longer-range networks of
+Alpkvist & Klapper have their own ``C``, which depends only on the lattice, the cutoff and the
+perturbation (all in units of ``d0``), not on ``d0`` itself.
+
+``C`` is measured here exactly as the paper defines ``G``: a slab attached to the floor and
+periodic along the flow is loaded by a shear force on its top layer; the static linear
+equilibrium ``K u = f`` of the stress-free network is solved, and ``G = tau / (du_x/dz)`` with
+the strain taken by a least-squares fit over the slab's interior (away from the loaded top and
+the anchor layer).  The result is averaged over a few network realisations with fixed seeds.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from framework.grid import Grid
+from framework.network import Body, Network, NetworkParams, build_network, link_geometry
+
+#: slab size in units of d0: periodic width(s) and height; and the number of realisations
+SLAB_2D = (96, 48)
+SLAB_3D = (10, 10, 14)
+REALISATIONS = 4
+
+
+class _Slab:
+    """The calibration slab: every lattice node with 0 <= z <= height."""
+
+    def __init__(self, lengths: tuple[float, ...], height: float):
+        self.upper = np.array(list(lengths[:-1]) + [height])
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        inside = np.all((points >= 0.0) & (points < self.upper), axis=1)
+        return inside & (points[:, -1] <= self.upper[-1])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros_like(self.upper), self.upper
+
+
+def stiffness_matrix(network: Network, grid: Grid, kappa: float = 1.0) -> sp.csr_matrix:
+    """Linear stiffness of the stress-free network for the particle displacements.
+
+    Each link adds ``kappa e e^T`` coupling its ends; anchors are fixed, so an anchor link only
+    adds to its particle's diagonal block.
+    """
+    n, dim = network.n_particles, network.points.shape[1]
+    vec, length = link_geometry(network, grid)
+    e = vec / np.maximum(length, 1e-12 * network.d0)[:, None]
+    block = kappa * e[:, :, None] * e[:, None, :]  # (L, dim, dim)
+    i, j = network.link_i, network.link_j
+    rows, cols, vals = [], [], []
+    a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
+    for p, q, sign in ((i, i, 1.0), (j, j, 1.0), (i, j, -1.0), (j, i, -1.0)):
+        keep = (p < n) & (q < n)
+        rows.append((p[keep, None, None] * dim + a).ravel())
+        cols.append((q[keep, None, None] * dim + b).ravel())
+        vals.append((sign * block[keep]).ravel())
+    k = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(n * dim, n * dim)).tocsr()
+    # particles left with a floppy mode (too few links) must not make K singular
+    return k + sp.identity(n * dim, format="csr") * (1e-9 * kappa)
+
+
+def slab_modulus(dim: int, params: NetworkParams, seed: int) -> float:
+    """Measured ``C`` for one slab realisation (see the module docstring)."""
+    d0 = params.d0
+    size = SLAB_2D if dim == 2 else SLAB_3D
+    lengths = tuple(float(s) * d0 for s in size[:-1]) + (float(size[-1] + 8) * d0,)
+    grid = Grid.channel(lengths, tuple(size[:-1]) + (size[-1] + 8,))
+    height = size[-1] * d0
+    net = build_network([Body("slab", _Slab(lengths, height), attached=True)], params, grid,
+                        np.random.default_rng(seed))
+    n = net.n_particles
+    z = net.positions[:, -1]
+    # particles with few links are floppy (free to move without straining the network); they
+    # neither take load nor enter the fit
+    degree = np.bincount(net.link_i, minlength=net.points.shape[0])[:n] + np.bincount(
+        net.link_j, minlength=net.points.shape[0])[:n]
+    solid = degree >= dim + 2
+    top = solid & (z > z.max() - 2.0 * d0)
+    area = float(np.prod(lengths[:-1]))  # loaded area (m^dim-1)
+    tau = 1.0
+    f = np.zeros((n, dim))
+    f[top, 0] = tau * area / np.count_nonzero(top)
+    u = spla.spsolve(stiffness_matrix(net, grid).tocsc(), f.ravel()).reshape(n, dim)
+    band = solid & (z > 0.15 * height) & (z < 0.85 * height)
+    slope = np.polyfit(z[band], u[band, 0], 1)[0]
+    return tau / slope * d0 ** (dim - 2)  # kappa = 1
+
+
+@functools.lru_cache(maxsize=32)
+def _coefficient(dim: int, perturbation: float, cutoff: float, lattice: str) -> float:
+    params = NetworkParams(d0=1.0, perturbation=perturbation, cutoff=cutoff, lattice=lattice)
+    return float(np.mean([slab_modulus(dim, params, seed) for seed in range(REALISATIONS)]))
+
+
+def modulus_coefficient(dim: int, params: NetworkParams) -> float:
+    """Dimensionless ``C = G d0**(dim-2) / kappa`` of networks built with ``params``."""
+    return _coefficient(dim, float(params.perturbation), float(params.cutoff), params.lattice)

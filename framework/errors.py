@@ -1,0 +1,9 @@
+"""Errors the command line turns into one-line messages."""
+
+
+class ConfigError(ValueError):
+    """A setting is wrong; the message names the setting, its value and what is allowed."""
+
+
+class SimulationUnstable(RuntimeError):
+    """The run blew up (non-finite values or a CFL number above one)."""

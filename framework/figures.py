@@ -1,0 +1,68 @@
+"""Figures of a run's state, after Figure 2 of Alpkvist & Klapper: flow speed, streamlines,
+particles and intact links.  Plotting lives here, never in a solver."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+
+from framework.grid import Grid  # noqa: E402
+from framework.metrics import centred_velocity  # noqa: E402
+from framework.network import Network, minimum_image  # noqa: E402
+
+UM = 1e6  # plot lengths in micrometres
+
+
+def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network | None,
+                time: float, path: str | Path, title: str = "") -> Path:
+    """Speed (colour), instantaneous streamlines and the network, in the x-z plane.
+
+    In 3D the flow is shown in the plane through the middle of the channel in y and the
+    particles are projected onto it.
+    """
+    centred = centred_velocity(grid, velocity)
+    u, w = centred[0], centred[-1]
+    if grid.dim == 3:
+        mid = u.shape[1] // 2
+        u, w = u[:, mid, :], w[:, mid, :]
+    x = grid.coordinates(0, 0.5) * UM
+    z = grid.coordinates(grid.dim - 1, 0.5) * UM
+    speed = np.hypot(u, w)
+    lx, lz = grid.lengths[0] * UM, grid.lengths[-1] * UM
+    fig, ax = plt.subplots(figsize=(10, 10 * lz / lx * 0.9 + 1.2), dpi=120)
+    mesh = ax.pcolormesh(x, z, speed, shading="auto", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label="flow speed (m/s)", shrink=0.8)
+    if np.any(speed > 0):
+        ax.streamplot(x, z, u, w, color="white", linewidth=0.5, density=1.2, arrowsize=0.6)
+    if network is not None:
+        pts = network.points
+        alive = np.flatnonzero(network.alive)
+        start = pts[network.link_i[alive]]
+        vec = minimum_image(pts[network.link_j[alive]] - start, grid)
+        start = start.copy()
+        start[:, 0] = np.mod(start[:, 0], grid.lengths[0])
+        segs = np.stack([start, start + vec], axis=1)[:, :, [0, -1]] * UM
+        ax.add_collection(LineCollection(segs, colors="0.85", linewidths=0.3, alpha=0.7))
+        p = network.positions
+        ax.scatter(np.mod(p[:, 0], grid.lengths[0]) * UM, p[:, -1] * UM, s=2.0, c="tab:red",
+                   linewidths=0)
+        anchors = pts[network.n_particles:]
+        if anchors.size:
+            ax.scatter(anchors[:, 0] * UM, anchors[:, -1] * UM, s=6, marker="^", c="black")
+    ax.set_xlim(0, lx)
+    ax.set_ylim(0, lz)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (µm)")
+    ax.set_ylabel("z (µm)")
+    ax.set_title(f"{title}  t = {time:.4g} s".strip())
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

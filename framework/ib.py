@@ -1,0 +1,115 @@
+"""Immersed-boundary coupling: one sparse weight operator per step for spreading and interpolation.
+
+For each velocity component the operator holds, per particle, the ``support**dim`` grid nodes of
+the tensor-product kernel and their weights ``prod_d phi((X_d - x_d)/h)``.  Interpolation
+(eq. 6 of Alpkvist & Klapper) is ``U_n = sum_nodes w u``; spreading (eq. 4) is
+``F_node = sum_n w F_n / h**dim``.  With the grid inner product ``h**dim sum_nodes`` the two are
+exact adjoints, ``<J u, F> = <u, S F>``.
+
+Next to a wall, stencil nodes outside the fluid are ghost nodes; they are folded onto the interior
+with the same reflection the no-slip condition uses (``u_ghost = 2 u_wall - u_mirror``), so the
+linear parts of spreading and interpolation remain adjoint there too.  Nodes lying on a wall
+(``w`` at z = 0 and z = H) carry the known value 0 and receive no force; what a folded or dropped
+entry takes from the spread force is the force the wall takes up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from framework.grid import Grid
+from framework.protocols import Kernel
+
+
+@dataclass(frozen=True)
+class ComponentWeights:
+    """Stencil of one velocity component: flat node indices, signed weights, ghost weight."""
+
+    index: np.ndarray  # (Np, support**dim) flat indices into the component array
+    weight: np.ndarray  # (Np, support**dim) kernel weights times the reflection sign
+    ceiling_ghost: np.ndarray | None  # (Np,) summed weight of ghost nodes above the ceiling
+
+
+def _direction_stencil(grid: Grid, kernel: Kernel, coords: np.ndarray, direction: int,
+                       offset: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Indices, weights, signs and ceiling-ghost mask of the 1D stencil along one direction."""
+    s = kernel.support
+    xi = coords / grid.h - offset
+    base = np.floor(xi - 0.5 * s).astype(np.int64) + 1
+    idx = base[:, None] + np.arange(s)
+    phi = kernel.phi(xi[:, None] - idx)
+    n = grid.cells[direction]
+    sign = np.ones_like(phi)
+    ghost_top = None
+    if grid.periodic[direction]:
+        idx = np.mod(idx, n)
+    elif offset == 0.5:  # cell-centred along the wall normal: ghosts at k < 0 and k >= n
+        below, above = idx < 0, idx >= n
+        ghost_top = above
+        idx = np.where(below, -1 - idx, np.where(above, 2 * n - 1 - idx, idx))
+        sign[below | above] = -1.0
+    else:  # on z-faces, walls at k = 0 and k = n hold w = 0
+        below, above = idx < 0, idx > n
+        sign[below | above] = -1.0
+        sign[(idx == 0) | (idx == n)] = 0.0
+        idx = np.where(below, -idx, np.where(above, 2 * n - idx, idx))
+    return idx, phi, sign, ghost_top
+
+
+class SpreadingOperator:
+    """Spreading ``S`` and interpolation ``J = S^T h**dim`` at fixed particle positions."""
+
+    def __init__(self, grid: Grid, kernel: Kernel, positions: np.ndarray):
+        self.grid = grid
+        self.n_particles = positions.shape[0]
+        self.components = tuple(self._component(kernel, positions, c) for c in range(grid.dim))
+
+    def _component(self, kernel: Kernel, positions: np.ndarray, c: int) -> ComponentWeights:
+        grid = self.grid
+        shape = grid.velocity_shape(c)
+        offsets = grid.offsets(c)
+        strides = np.cumprod((1,) + tuple(reversed(shape[1:])))  # strides of x, (y,) z
+        index = weight = None
+        ceiling_ghost = None
+        for d in range(grid.dim):
+            idx, phi, sign, ghost_top = _direction_stencil(grid, kernel, positions[:, d], d,
+                                                           offsets[d])
+            if c == 0 and ghost_top is not None and ghost_top.any():
+                # Only u sees the moving lid.  The tangential stencils each sum to one (zeroth
+                # moment), so the ghost weight of the full stencil is that of the z stencil.
+                ceiling_ghost = np.where(ghost_top, phi, 0.0).sum(axis=1)
+            flat = idx * strides[d]
+            w = phi * sign
+            if index is None:
+                index, weight = flat, w
+            else:  # tensor product; the later direction varies slowest, like the array
+                index = (flat[:, :, None] + index[:, None, :]).reshape(self.n_particles, -1)
+                weight = (w[:, :, None] * weight[:, None, :]).reshape(self.n_particles, -1)
+        return ComponentWeights(index=index, weight=weight, ceiling_ghost=ceiling_ghost)
+
+    def interpolate(self, velocity: tuple[np.ndarray, ...], lid_velocity: float = 0.0
+                    ) -> np.ndarray:
+        """Particle velocities (m/s), shape (Np, dim), from the MAC velocity field."""
+        out = np.empty((self.n_particles, self.grid.dim))
+        for c, (field, cw) in enumerate(zip(velocity, self.components, strict=True)):
+            out[:, c] = np.einsum("ij,ij->i", field.ravel()[cw.index], cw.weight)
+            if c == 0 and cw.ceiling_ghost is not None and lid_velocity != 0.0:
+                out[:, c] += 2.0 * lid_velocity * cw.ceiling_ghost
+        return out
+
+    def spread(self, forces: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Eulerian force density (N/m^3) on the MAC faces from particle forces.
+
+        ``forces`` has shape (Np, dim), in N per particle (3D) or N/m of depth (2D).
+        """
+        scale = 1.0 / self.grid.cell_volume
+        out = []
+        for c, cw in enumerate(self.components):
+            shape = self.grid.velocity_shape(c)
+            values = cw.weight * (forces[:, c] * scale)[:, None]
+            field = np.bincount(cw.index.ravel(), weights=values.ravel(),
+                                minlength=int(np.prod(shape)))
+            out.append(field.reshape(shape))
+        return tuple(out)

@@ -1,0 +1,76 @@
+"""Diagnostics of one state: detachment, energies, flow extremes, wall stresses.
+
+Extensive quantities are per unit depth in 2D (J/m, N/m).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from framework.grid import CHANNEL, Grid
+from framework.network import Network
+
+
+def centred_velocity(grid: Grid, velocity: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """Velocity components averaged from their faces to the cell centres (m/s)."""
+    out = []
+    for c, u in enumerate(velocity):
+        ax = grid.axis(c)
+        if grid.kind == CHANNEL and c == grid.dim - 1:
+            out.append(0.5 * (u[:-1] + u[1:]))
+        else:
+            out.append(0.5 * (u + np.roll(u, -1, axis=ax)))
+    return tuple(out)
+
+
+def kinetic_energy(grid: Grid, rho: float, velocity: tuple[np.ndarray, ...]) -> float:
+    """``rho/2 sum u^2 h^dim`` over every face (J/m in 2D, J in 3D)."""
+    return 0.5 * rho * grid.cell_volume * float(sum(np.vdot(u, u) for u in velocity))
+
+
+def max_speed(grid: Grid, velocity: tuple[np.ndarray, ...]) -> float:
+    centred = centred_velocity(grid, velocity)
+    return float(np.sqrt(np.max(sum(u * u for u in centred))))
+
+
+def wall_shear_stresses(grid: Grid, rho: float, nu: float, velocity: tuple[np.ndarray, ...],
+                        lid_velocity: float) -> tuple[float, float]:
+    """Mean viscous shear stress ``mu du/dz`` (Pa) on the floor and on the ceiling."""
+    u = velocity[0]
+    mu = rho * nu
+    floor = mu * float(np.mean(u[0])) / (0.5 * grid.h)
+    ceiling = mu * (lid_velocity - float(np.mean(u[-1]))) / (0.5 * grid.h)
+    return floor, ceiling
+
+
+class Connectivity:
+    """Fragments and detached particles of the intact link graph, recomputed only on change."""
+
+    def __init__(self, network: Network):
+        self.network = network
+        self._alive_count = -1
+        self._result = (0, 0.0)
+
+    def __call__(self) -> tuple[int, float]:
+        """(number of fragments, fraction of particles with no path to an anchor)."""
+        net = self.network
+        alive_count = int(np.count_nonzero(net.alive))
+        if alive_count == self._alive_count:
+            return self._result
+        n = net.n_particles
+        i, j = net.link_i[net.alive], net.link_j[net.alive]
+        anchored = j >= n
+        internal = sp.coo_matrix((np.ones(np.count_nonzero(~anchored)),
+                                  (i[~anchored], j[~anchored])), shape=(n, n))
+        fragments, _ = connected_components(internal, directed=False)
+        # every anchor is the same node, the substratum, numbered n
+        with_floor = sp.coo_matrix((np.ones(i.size), (i, np.where(anchored, n, j))),
+                                   shape=(n + 1, n + 1))
+        _, labels = connected_components(with_floor, directed=False)
+        attached = np.count_nonzero(labels[:n] == labels[n])
+        detached = 1.0 - attached / n if n else 0.0
+        self._alive_count = alive_count
+        self._result = (int(fragments), float(detached))
+        return self._result

@@ -1,0 +1,114 @@
+"""The plugin registry: built-in plugins and third-party ones, found and listed the same way.
+
+Built-ins are the modules of the ``plugins`` package, discovered by walking it (no list of names
+is kept anywhere); third-party modules arrive through the entry-point group
+``biofilm_ib.plugins``.  Both register with the same pluggy hooks.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import pkgutil
+from typing import Any
+
+import pluggy
+
+from framework import hookspecs
+from framework.errors import ConfigError
+
+#: family name (the Hydra config group) -> hook that collects its implementations
+FAMILY_HOOKS = {
+    "solver": "biofilm_ib_fluid_solvers",
+    "kernel": "biofilm_ib_kernels",
+    "spring": "biofilm_ib_spring_laws",
+    "breakage": "biofilm_ib_breakage_rules",
+    "shape": "biofilm_ib_shapes",
+}
+
+
+def _builtin_modules() -> list[Any]:
+    import plugins
+
+    names = sorted(m.name for m in pkgutil.walk_packages(plugins.__path__, "plugins.")
+                   if not m.ispkg)
+    return [importlib.import_module(name) for name in names]
+
+
+class Registry:
+    """Implementations per family, collected from every registered plugin."""
+
+    def __init__(self, manager: pluggy.PluginManager):
+        self.manager = manager
+        self._families: dict[str, dict[str, Any]] = {}
+        self._origin: dict[tuple[str, str], str] = {}
+        for family, hook_name in FAMILY_HOOKS.items():
+            table: dict[str, Any] = {}
+            hook = getattr(manager.hook, hook_name)
+            for impl in hook.get_hookimpls():
+                for name, obj in (impl.function() or {}).items():
+                    if name in table:
+                        raise ConfigError(
+                            f"{family} plugin name '{name}' is registered twice, by "
+                            f"{self._origin[(family, name)]} and {impl.plugin_name}")
+                    table[name] = obj
+                    self._origin[(family, name)] = impl.plugin_name
+            self._families[family] = table
+
+    def available(self) -> dict[str, list[str]]:
+        return {family: sorted(table) for family, table in self._families.items()}
+
+    def get(self, family: str, name: str) -> Any:
+        if family not in self._families:
+            raise ConfigError(f"unknown plugin family '{family}'; known families: "
+                              f"{', '.join(self._families)}")
+        table = self._families[family]
+        if name not in table:
+            raise ConfigError(f"unknown {family} '{name}'; known {family} names: "
+                              f"{', '.join(sorted(table)) or '(none)'}")
+        return table[name]
+
+    def origin(self, family: str, name: str) -> str:
+        """Which plugin module provided an implementation."""
+        return self._origin[(family, name)]
+
+    def config_nodes(self) -> list[tuple[str, str, Any]]:
+        nodes: list[tuple[str, str, Any]] = []
+        for result in self.manager.hook.biofilm_ib_config_nodes():
+            nodes.extend(result or [])
+        return nodes
+
+    def distributions(self) -> list[str]:
+        """``name==version`` of the third-party distributions that provided plugins."""
+        return sorted({f"{dist.project_name}=={dist.version}"
+                       for _, dist in self.manager.list_plugin_distinfo()})
+
+
+def make_manager(extra_plugins: tuple[Any, ...] = (), entry_points: bool = True
+                 ) -> pluggy.PluginManager:
+    """A plugin manager with the built-ins, the entry-point plugins and ``extra_plugins``."""
+    manager = pluggy.PluginManager(hookspecs.PROJECT)
+    manager.add_hookspecs(hookspecs)
+    for module in _builtin_modules():
+        manager.register(module, name=module.__name__)
+    if entry_points:
+        manager.load_setuptools_entrypoints(hookspecs.ENTRY_POINT_GROUP)
+    for plugin in extra_plugins:
+        manager.register(plugin)
+    manager.check_pending()
+    return manager
+
+
+@functools.cache
+def default_registry() -> Registry:
+    return Registry(make_manager())
+
+
+def available() -> dict[str, list[str]]:
+    """Family -> sorted implementation names, e.g. ``{"kernel": ["peskin3", "peskin4"], ...}``."""
+    return default_registry().available()
+
+
+def get(family: str, name: str) -> Any:
+    """The implementation registered as ``name`` in ``family``; a ConfigError lists the known."""
+    return default_registry().get(family, name)

@@ -1,0 +1,20 @@
+"""``none``: links never break; the time loop then does no breakage work at all."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.hookspecs import hookimpl
+
+
+class NoBreakage:
+    breaks_links = False
+
+    def broken(self, length: np.ndarray, rest: np.ndarray, initial_rest: np.ndarray,
+               tension: np.ndarray) -> np.ndarray:
+        return np.zeros(length.shape, dtype=bool)
+
+
+@hookimpl
+def biofilm_ib_breakage_rules():
+    return {"none": NoBreakage}

@@ -1,0 +1,31 @@
+"""``strain``: a link breaks, permanently, once ``length > factor * rest`` (paper: factor 2).
+
+``use_initial_rest`` decides whether the threshold uses the rest length at t = 0 or the current
+one; the two differ only for laws whose rest length relaxes (Jeffreys).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.hookspecs import hookimpl
+
+
+class StrainBreakage:
+    breaks_links = True
+
+    def __init__(self, factor: float = 2.0, use_initial_rest: bool = True):
+        if not factor > 1.0:
+            raise ValueError(f"breakage.factor must exceed 1, got {factor}")
+        self.factor = float(factor)
+        self.use_initial_rest = bool(use_initial_rest)
+
+    def broken(self, length: np.ndarray, rest: np.ndarray, initial_rest: np.ndarray,
+               tension: np.ndarray) -> np.ndarray:
+        reference = initial_rest if self.use_initial_rest else rest
+        return length > self.factor * reference
+
+
+@hookimpl
+def biofilm_ib_breakage_rules():
+    return {"strain": StrainBreakage}

@@ -1,0 +1,29 @@
+"""The 3-point kernel of Roma, Peskin & Berger (1999).
+
+phi(r) = (1 + sqrt(1 - 3 r^2)) / 3                        for |r| <= 1/2
+       = (5 - 3|r| - sqrt(1 - 3 (1 - |r|)^2)) / 6         for 1/2 <= |r| <= 3/2
+       = 0                                                 otherwise.
+It satisfies sum phi = 1, first moment 0 and sum phi^2 = 1/2 for every shift.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.hookspecs import hookimpl
+
+
+class Peskin3:
+    name = "peskin3"
+    support = 3
+
+    def phi(self, r: np.ndarray) -> np.ndarray:
+        a = np.abs(np.asarray(r, dtype=float))
+        inner = (1.0 + np.sqrt(np.clip(1.0 - 3.0 * a * a, 0.0, None))) / 3.0
+        outer = (5.0 - 3.0 * a - np.sqrt(np.clip(1.0 - 3.0 * (1.0 - a) ** 2, 0.0, None))) / 6.0
+        return np.where(a <= 0.5, inner, np.where(a <= 1.5, outer, 0.0))
+
+
+@hookimpl
+def biofilm_ib_kernels():
+    return {Peskin3.name: Peskin3()}

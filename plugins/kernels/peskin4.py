@@ -1,0 +1,29 @@
+"""Peskin's 4-point kernel (Peskin 2002, sec. 6; eq. 5 of Alpkvist & Klapper with its errata).
+
+phi(r) = (3 - 2|r| + sqrt(1 + 4|r| - 4 r^2)) / 8      for |r| <= 1
+       = (5 - 2|r| - sqrt(-7 + 12|r| - 4 r^2)) / 8    for 1 <= |r| <= 2
+       = 0                                             otherwise.
+It satisfies sum phi = 1, first moment 0, even/odd sums 1/2 and sum phi^2 = 3/8 for every shift.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.hookspecs import hookimpl
+
+
+class Peskin4:
+    name = "peskin4"
+    support = 4
+
+    def phi(self, r: np.ndarray) -> np.ndarray:
+        a = np.abs(np.asarray(r, dtype=float))
+        inner = (3.0 - 2.0 * a + np.sqrt(np.clip(1.0 + 4.0 * a - 4.0 * a * a, 0.0, None))) / 8.0
+        outer = (5.0 - 2.0 * a - np.sqrt(np.clip(-7.0 + 12.0 * a - 4.0 * a * a, 0.0, None))) / 8.0
+        return np.where(a <= 1.0, inner, np.where(a <= 2.0, outer, 0.0))
+
+
+@hookimpl
+def biofilm_ib_kernels():
+    return {Peskin4.name: Peskin4()}

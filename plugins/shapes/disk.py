@@ -1,0 +1,28 @@
+"""``disk``: a disk in 2D, a ball (sphere) in 3D, ``|x - center| <= radius``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.hookspecs import hookimpl
+
+
+class Disk:
+    def __init__(self, dim: int, center: list[float], radius: float):
+        self.center = np.asarray(center, dtype=float)
+        self.radius = float(radius)
+        if self.center.shape != (dim,):
+            raise ValueError(f"disk center needs {dim} coordinates, got {list(center)}")
+        if not self.radius > 0:
+            raise ValueError(f"disk radius must be positive, got {radius}")
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        return np.sum((points - self.center) ** 2, axis=1) <= self.radius**2
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.center - self.radius, self.center + self.radius
+
+
+@hookimpl
+def biofilm_ib_shapes():
+    return {"disk": Disk, "sphere": Disk}

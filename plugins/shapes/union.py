@@ -1,0 +1,31 @@
+"""``union``: one body made of several shapes, ``parts: {name: {kind: ..., ...}, ...}``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.hookspecs import hookimpl
+
+
+class Union:
+    def __init__(self, dim: int, parts: dict):
+        from framework.network import make_shape
+
+        if not parts:
+            raise ValueError("union needs at least one part")
+        self.parts = [make_shape(dict(spec), dim) for spec in parts.values()]
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        mask = np.zeros(points.shape[0], dtype=bool)
+        for part in self.parts:
+            mask |= part.contains(points)
+        return mask
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lows, highs = zip(*(p.bounds() for p in self.parts), strict=True)
+        return np.min(lows, axis=0), np.max(highs, axis=0)
+
+
+@hookimpl
+def biofilm_ib_shapes():
+    return {"union": Union}
