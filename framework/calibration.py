@@ -104,3 +104,21 @@ def _coefficient(dim: int, perturbation: float, cutoff: float, lattice: str) -> 
 def modulus_coefficient(dim: int, params: NetworkParams) -> float:
     """Dimensionless ``C = G d0**(dim-2) / kappa`` of networks built with ``params``."""
     return _coefficient(dim, float(params.perturbation), float(params.cutoff), params.lattice)
+
+
+def layer_modulus(ds, layer_height: float, band: tuple[float, float] = (0.15, 0.85)) -> dict:
+    """Shear modulus of an attached layer from a finished immersed run (e.g. scene shear_layer).
+
+    The paper's definition, ``G = (F/A) / (dW/H)``: the shear stress is the one the ceiling
+    exerts at the end of the run (at steady state the same stress crosses every height), the
+    strain ``dW/H`` the least-squares slope of the particles' streamwise displacement against
+    their initial height over the interior ``band`` of the layer.  Returns G (Pa), tau (Pa) and
+    the strain.
+    """
+    x0 = ds["initial_position"].values
+    x1 = ds["position"].values[-1]
+    z = x0[:, -1]
+    inside = (z > band[0] * layer_height) & (z < band[1] * layer_height)
+    strain = float(np.polyfit(z[inside], x1[inside, 0] - x0[inside, 0], 1)[0])
+    tau = float(ds["ceiling_shear_stress"].values[-1])
+    return {"G": tau / strain, "tau": tau, "strain": strain}

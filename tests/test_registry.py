@@ -1,0 +1,106 @@
+"""The plugin registry: built-ins listed by family, helpful errors, third-party plugins."""
+
+from __future__ import annotations
+
+import types
+
+import pytest
+
+from framework import registry
+from framework.errors import ConfigError
+from framework.hookspecs import hookimpl
+
+FAMILIES = {
+    "solver": {"fft"},
+    "kernel": {"peskin4", "peskin3"},
+    "spring": {"hookean"},
+    "breakage": {"strain", "none"},
+    "shape": {"rectangle", "disk"},
+}
+
+
+class MyLaw:
+    """A stand-in spring law; the registry only stores the class."""
+
+    needs_rate = False
+    relaxes = False
+
+
+class MyLawPlugin:
+    @hookimpl
+    def biofilm_ib_spring_laws(self):
+        return {"mylaw": MyLaw}
+
+
+class ClashingPlugin:
+    @hookimpl
+    def biofilm_ib_spring_laws(self):
+        return {"hookean": MyLaw}
+
+
+def _registry(*plugins):
+    return registry.Registry(registry.make_manager(extra_plugins=plugins, entry_points=False))
+
+
+def test_available_lists_every_family_and_the_builtins():
+    available = registry.available()
+    assert set(FAMILIES) <= set(available)
+    for family, names in FAMILIES.items():
+        assert names <= set(available[family]), family
+        assert available[family] == sorted(available[family])
+
+
+def test_get_returns_the_builtin_implementations():
+    assert registry.get("kernel", "peskin4").support == 4
+    assert registry.get("kernel", "peskin3").support == 3
+    assert registry.get("breakage", "none")().breaks_links is False
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_unknown_name_lists_the_known_ones(family):
+    with pytest.raises(ConfigError) as info:
+        registry.get(family, "no-such-plugin")
+    message = str(info.value)
+    assert "no-such-plugin" in message
+    for name in FAMILIES[family]:
+        assert name in message
+
+
+def test_unknown_family_is_a_config_error():
+    with pytest.raises(ConfigError, match="kernel"):
+        registry.get("kernels", "peskin4")
+
+
+def test_third_party_plugin_object_is_found():
+    reg = _registry(MyLawPlugin())
+    assert reg.get("spring", "mylaw") is MyLaw
+    assert {"mylaw", "hookean"} <= set(reg.available()["spring"])
+    assert "plugins." not in reg.origin("spring", "mylaw")  # not mistaken for a built-in
+    # built-ins of every family are still there
+    for family, names in FAMILIES.items():
+        assert names <= set(reg.available()[family])
+    # the default registry is not affected
+    assert "mylaw" not in registry.available()["spring"]
+
+
+def test_third_party_plugin_module_is_found():
+    module = types.ModuleType("my_biofilm_plugin")
+
+    @hookimpl
+    def biofilm_ib_spring_laws():
+        return {"mylaw": MyLaw}
+
+    module.biofilm_ib_spring_laws = biofilm_ib_spring_laws
+    reg = _registry(module)
+    assert reg.get("spring", "mylaw") is MyLaw
+    assert reg.origin("spring", "mylaw") == "my_biofilm_plugin"
+
+
+def test_duplicate_of_a_builtin_name_is_refused():
+    with pytest.raises(ConfigError, match="hookean"):
+        _registry(ClashingPlugin())
+
+
+def test_duplicate_between_third_party_plugins_is_refused():
+    with pytest.raises(ConfigError, match="mylaw"):
+        _registry(MyLawPlugin(), MyLawPlugin())
