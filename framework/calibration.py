@@ -6,16 +6,20 @@ triangular nearest-neighbour network ``C = sqrt(3)/4``; the perturbed, longer-ra
 Alpkvist & Klapper have their own ``C``, which depends only on the lattice, the cutoff and the
 perturbation (all in units of ``d0``), not on ``d0`` itself.
 
-``C`` is measured here exactly as the paper defines ``G``: a slab attached to the floor and
-periodic along the flow is loaded by a shear force on its top layer; the static linear
-equilibrium ``K u = f`` of the stress-free network is solved, and ``G = tau / (du_x/dz)`` with
-the strain taken by a least-squares fit over the slab's interior (away from the loaded top and
-the anchor layer).  The result is averaged over a few network realisations with fixed seeds.
+``C`` is measured as the paper defines ``G``, the block experiment: a layer attached to the floor
+and periodic along the flow is sheared, and ``G = tau / (dW/dz)``.  Two versions live here.  The
+immersed one (the table ``IMMERSED_COEFFICIENTS``) runs the full IB simulation of the sheared
+layer to steady state (``layer_modulus``).  The free one loads the top of a slab with a shear
+force and solves the static linear equilibrium ``K u = f`` of the stress-free network, with the
+strain fitted over the slab's interior (15-85 % of its height, away from the loaded top and the
+anchor layer), averaged over a few realisations with fixed seeds.  The free value is exact for
+an unperturbed lattice, which deforms affinely whatever the fluid does.
 """
 
 from __future__ import annotations
 
 import functools
+import warnings
 
 import numpy as np
 import scipy.sparse as sp
@@ -95,15 +99,42 @@ def slab_modulus(dim: int, params: NetworkParams, seed: int) -> float:
     return tau / slope * d0 ** (dim - 2)  # kappa = 1
 
 
+#: ``C`` of immersed networks, measured by the paper's block experiment with the full IB coupling
+#: (``studies/calibration/measure_modulus.py``: scene shear_layer, d0 = h, peskin4, steady state),
+#: keyed by (dim, lattice, perturbation, cutoff).  A random network immersed in incompressible
+#: fluid can only relax through divergence-free displacements resolved on the grid, so it is
+#: stiffer than the same network relaxing freely (the free estimate is 0.61 for the defaults).
+#: Realisations of ~1500-2900 particles scatter by about 4 % (std) around the mean.
+IMMERSED_COEFFICIENTS = {
+    (2, "hexagonal", 0.8, 1.8): 0.84,
+}
+
+
 @functools.lru_cache(maxsize=32)
-def _coefficient(dim: int, perturbation: float, cutoff: float, lattice: str) -> float:
+def _free_coefficient(dim: int, perturbation: float, cutoff: float, lattice: str) -> float:
     params = NetworkParams(d0=1.0, perturbation=perturbation, cutoff=cutoff, lattice=lattice)
     return float(np.mean([slab_modulus(dim, params, seed) for seed in range(REALISATIONS)]))
 
 
 def modulus_coefficient(dim: int, params: NetworkParams) -> float:
-    """Dimensionless ``C = G d0**(dim-2) / kappa`` of networks built with ``params``."""
-    return _coefficient(dim, float(params.perturbation), float(params.cutoff), params.lattice)
+    """Dimensionless ``C = G d0**(dim-2) / kappa`` of networks built with ``params``.
+
+    The measured immersed value where the table has one.  An unperturbed lattice deforms
+    affinely, so the free static solve is exact for it (sqrt(3) for the triangular lattice with
+    its first and second neighbours, cutoff between sqrt(3) and 2).  Otherwise the free estimate
+    is used, with a warning that the immersed network will be stiffer.
+    """
+    key = (dim, params.lattice, float(params.perturbation), float(params.cutoff))
+    if key in IMMERSED_COEFFICIENTS:
+        return IMMERSED_COEFFICIENTS[key]
+    free = _free_coefficient(dim, *key[2:], key[1])
+    if params.perturbation > 0:
+        warnings.warn(
+            f"no immersed calibration for dim={dim}, perturbation={params.perturbation}, "
+            f"cutoff={params.cutoff}: using the free-network estimate C={free:.3f}; the "
+            f"immersed network is stiffer (by ~35 % at the defaults); measure it with "
+            f"studies/calibration/measure_modulus.py", stacklevel=2)
+    return free
 
 
 def layer_modulus(ds, layer_height: float, band: tuple[float, float] = (0.15, 0.85)) -> dict:

@@ -115,6 +115,12 @@ class Simulation:
         dt = spec.dt
         if self.network is not None:
             particle_velocity = self.operator.interpolate(self.velocity, spec.lid(self.t))
+            cfl = float(np.max(np.abs(particle_velocity))) * dt / self.grid.h
+            if not cfl <= 1.0:  # also catches NaN
+                raise SimulationUnstable(
+                    f"the run went unstable at t = {self.t:.6g} s (step {self.step_count}): "
+                    f"particles would move {cfl:.3g} cells in one step; reduce dt (now {dt:g} s) "
+                    f"or soften the springs")
             self.network.positions[...] += dt * particle_velocity
             self._spread_network_forces()
         self.velocity = self.solver.step(self.velocity, self.force, spec.lid(self.t + dt))
@@ -123,13 +129,7 @@ class Simulation:
         if not np.isfinite(self.velocity[0].sum()):
             raise SimulationUnstable(
                 f"the run went unstable at t = {self.t:.6g} s (step {self.step_count}): "
-                f"non-finite velocity; reduce dt (now {dt:g} s) or stiffen nothing")
-        if self.network is not None:
-            cfl = float(np.abs(particle_velocity).max()) * dt / self.grid.h
-            if cfl > 1.0:
-                raise SimulationUnstable(
-                    f"the run went unstable at t = {self.t:.6g} s (step {self.step_count}): "
-                    f"particles move {cfl:.3g} cells per step; reduce dt (now {dt:g} s)")
+                f"non-finite velocity; reduce dt (now {dt:g} s)")
 
     # --- observers -----------------------------------------------------------------------------
     def sample(self, record: Record) -> None:

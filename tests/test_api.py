@@ -1,0 +1,161 @@
+"""The user-facing surface: Python API, result file, command line, step protocol, failures."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import framework
+from framework.config import resolve
+from framework.errors import ConfigError, SimulationUnstable
+from framework.lid import LidSchedule
+from framework.simulation import Simulation
+
+REQUIRED_SERIES = ["intact_links", "broken_links", "fragments", "detached_fraction",
+                   "kinetic_energy", "elastic_energy", "max_speed", "max_divergence"]
+QUICK = ["scene=conceptual", "duration=0.005", "dt=2.5e-4"]
+CLI = str(Path(sys.executable).with_name("biofilm-ib"))
+
+
+def test_run_returns_and_writes_the_documented_dataset(tmp_path):
+    cfg = framework.compose(QUICK + ["output.snapshot_interval=0.0025"])
+    ds = framework.run(cfg, outdir=tmp_path, progress=False)
+    for name in REQUIRED_SERIES:
+        assert ds[name].dims == ("time",)
+        assert "units" in ds[name].attrs and "long_name" in ds[name].attrs
+    assert ds.time.attrs["units"] == "s"
+    assert ds.velocity_x.dims == ("snapshot_time", "z", "x")
+    assert ds.velocity_z.dims == ("snapshot_time", "z", "x")
+    assert ds.position.dims == ("snapshot_time", "particle", "axis")
+    np.testing.assert_allclose(ds.snapshot_time, [0.0, 0.0025, 0.005])
+    for key in ("config", "package_version", "seed", "wall_clock_seconds", "steps"):
+        assert key in ds.attrs
+    assert ds.attrs["steps"] == 20
+    assert "scene:" in ds.attrs["config"]
+    with xr.open_dataset(tmp_path / "result.nc") as on_disk:
+        xr.testing.assert_allclose(on_disk.load().intact_links, ds.intact_links)
+        assert on_disk.attrs["seed"] == 0
+    assert (tmp_path / "figure.png").stat().st_size > 10_000
+    assert not list(tmp_path.glob("*.tmp"))
+    # divergence at round-off relative to the velocity scale U / h
+    assert float(ds.max_divergence.max()) < 1e-10 * 1e-3 / 4.6875e-6
+
+
+def test_no_snapshot_variables_unless_asked():
+    ds = framework.run(framework.compose(QUICK), progress=False)
+    assert "snapshot_time" not in ds.coords and "position" not in ds
+
+
+def test_couette_scene_reaches_the_series_solution():
+    cfg = framework.compose(["scene=couette", "duration=0.03", "dt=2.5e-4",
+                             "scene.domain.Nx=8", "scene.domain.Nz=32",
+                             "scene.domain.Lx=75e-6", "output.snapshot_interval=0.03"])
+    ds = framework.run(cfg, progress=False)
+    H, U, nu, t = 300e-6, 1e-3, 1.004e-6, 0.03
+    z = ds.z.values
+    n = np.arange(1, 400)[:, None]
+    exact = U * z / H - U * np.sum(2 * (-1.0) ** (n + 1) / (n * np.pi) * np.sin(n * np.pi * z / H)
+                                   * np.exp(-nu * (n * np.pi / H) ** 2 * t), axis=0)
+    # O(h^2) + O(dt) with h = H/32 and nu dt / h^2 = 2.8: about 1 % of U at this resolution
+    np.testing.assert_allclose(ds.velocity_x.values[-1].mean(axis=1), exact, atol=0.01 * U)
+    assert int(ds.intact_links.values[-1]) == 0
+
+
+def test_unknown_plugin_name_lists_the_known_ones():
+    with pytest.raises(ConfigError, match="peskin3, peskin4"):
+        framework.registry.get("kernel", "peskin5")
+
+
+def test_bad_setting_is_a_config_error_naming_it():
+    with pytest.raises(ConfigError, match="dt="):
+        resolve(framework.compose(QUICK + ["dt=-1"]))
+    with pytest.raises(ConfigError, match="square"):
+        resolve(framework.compose(QUICK + ["scene.domain.Nx=100"]))
+    with pytest.raises(ConfigError, match="increasing"):
+        resolve(framework.compose(QUICK + ["scene.lid.U=null", "+scene.lid.times=[0,3,2]",
+                                           "+scene.lid.values=[1e-3,0,1e-3]"]))
+
+
+def test_piecewise_lid_schedule():
+    lid = LidSchedule(times=(0.0, 3.0), values=(1e-3, 0.0))
+    assert lid(0.0) == 1e-3 and lid(2.999) == 1e-3 and lid(3.0) == 0.0 and lid(10.0) == 0.0
+
+
+def test_unstable_run_stops_with_a_clear_message():
+    cfg = framework.compose(QUICK + ["spring.G=1e4", "duration=0.05"])
+    with pytest.raises(SimulationUnstable, match="reduce dt"):
+        framework.run(cfg, progress=False)
+
+
+def test_step_protocol_order_and_only_what_the_scene_uses():
+    """interpolate -> tensions -> break -> spread -> fluid step; nothing else per step."""
+    sim = Simulation(resolve(framework.compose(QUICK)))
+    calls: list[str] = []
+
+    def record(obj, method, label):
+        original = getattr(obj, method)
+
+        def wrapper(*args, **kwargs):
+            calls.append(label)
+            return original(*args, **kwargs)
+
+        setattr(obj, method, wrapper)
+
+    record(sim.operator, "interpolate", "interpolate")
+    record(sim.spring, "tension", "tension")
+    record(sim.breakage, "broken", "break")
+    record(sim.solver, "step", "fluid")
+    import framework.simulation as simulation_module
+
+    original_operator = simulation_module.SpreadingOperator
+
+    class RecordingOperator(original_operator):
+        def spread(self, forces):
+            calls.append("spread")
+            return super().spread(forces)
+
+    simulation_module.SpreadingOperator = RecordingOperator
+    try:
+        sim.step()
+    finally:
+        simulation_module.SpreadingOperator = original_operator
+    assert calls == ["interpolate", "tension", "break", "spread", "fluid"]
+
+    # breakage none: the rule is never called; no bodies: no kernel, spring or network at all
+    quiet = Simulation(resolve(framework.compose(QUICK + ["breakage=none"])))
+    assert quiet.breakage is None
+    empty = Simulation(resolve(framework.compose(["scene=couette"])))
+    assert empty.network is None and empty.kernel is None and empty.spring is None
+
+
+def _cli(args, tmp_path, **kw):
+    env = dict(os.environ, HYDRA_FULL_ERROR="0")
+    return subprocess.run([CLI, *args], cwd=tmp_path, capture_output=True, text=True, env=env,
+                          timeout=120, **kw)
+
+
+def test_command_line_run_and_multirun(tmp_path):
+    done = _cli(QUICK + ["kernel=peskin3", "hydra.run.dir=run"], tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "run" / "result.nc").exists() and (tmp_path / "run" / "figure.png").exists()
+    with xr.open_dataset(tmp_path / "run" / "result.nc") as ds:
+        assert "kernel=peskin3" in ds.attrs["plugins"]
+    sweep = _cli(["--multirun", *QUICK, "output.figure=false", "spring.G=0.5,2",
+                  "hydra.sweep.dir=sweep"], tmp_path)
+    assert sweep.returncode == 0, sweep.stderr
+    for job in ("0", "1"):
+        assert (tmp_path / "sweep" / job / "result.nc").exists()
+
+
+def test_command_line_bad_input_exits_2_with_one_line_and_no_result(tmp_path):
+    done = _cli(QUICK + ["dt=-1", "hydra.run.dir=bad"], tmp_path)
+    assert done.returncode == 2
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "dt=-1" in lines[0]
+    assert not (tmp_path / "bad" / "result.nc").exists()

@@ -1,0 +1,85 @@
+"""Physical validation of the coupled model against answers it did not produce.
+
+* A free, circular floc in steady shear translates with the fluid at its centre and spins at
+  half the shear rate (the torque-free rotation of a circle in simple shear, Jeffery 1922).
+* An attached layer spanning the periodic width, sheared by the ceiling, strains by tau / G:
+  the shear modulus measured from its displacement is the requested one (the paper's definition
+  of G), at three values of d0.
+* The conceptual scene holds the paper's particle and spring counts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import framework
+from framework.calibration import layer_modulus
+
+
+def _rotation_angle(p0: np.ndarray, p: np.ndarray) -> float:
+    """Least-squares rigid rotation angle (rad, from +x towards +z) taking p0 to p."""
+    r0 = p0 - p0.mean(axis=0)
+    r = p - p.mean(axis=0)
+    return float(np.arctan2(np.sum(r0[:, 0] * r[:, 1] - r0[:, 1] * r[:, 0]), np.sum(r0 * r)))
+
+
+def test_free_floc_in_shear_translates_with_the_fluid_and_spins_at_half_the_shear_rate():
+    # An unperturbed lattice disk is isotropic; a perturbed one is a slightly irregular body
+    # whose Jeffery rotation rate depends on its orientation, by up to ~10 % at 0.8 d0.
+    cfg = framework.compose(["scene=floc_shear", "scene.network.perturbation=0",
+                             "output.snapshot_interval=0.01"])
+    ds = framework.run(cfg, progress=False)
+    H, U = cfg.scene.domain.H, cfg.scene.lid.U
+    t = ds.snapshot_time.values
+    p = ds.position.values
+    centroid = p.mean(axis=1)
+    vx = np.polyfit(t, centroid[:, 0], 1)[0]
+    vz = np.polyfit(t, centroid[:, 1], 1)[0]
+    expected = U * centroid[0, 1] / H
+    # Mid-channel, the floc's speed is the fluid's by symmetry: what is left is the O(dt)
+    # coupling error and the O(h^2) interpolation error, ~0.1 % here; 1 % bounds them.
+    assert abs(vx / expected - 1.0) < 0.01
+    assert abs(vz) < 0.01 * expected
+    angles = np.unwrap([_rotation_angle(p[0], p[k]) for k in range(t.size)])
+    omega = np.polyfit(t, angles, 1)[0]
+    shear_rate = U / H
+    # Torque-free circle: omega = -shear_rate / 2.  The IB floc (radius 4.8 h, 15 % of the gap)
+    # rotates slower by the kernel's smearing of its edge (effective radius R + O(h)), the walls
+    # and its small deformation (mu shear_rate / G = 1 %); at this resolution these add to
+    # 0-3 % depending on dt (measured: 0.05 % at dt = 2.5e-4 s, 3 % as dt -> 0).  5 % bounds it.
+    assert omega == pytest.approx(-0.5 * shear_rate, rel=0.05)
+    assert int(ds.broken_links.values[-1]) == 0
+
+
+@pytest.mark.parametrize("d0, nx, nz", [(4.0e-6, 100, 25), (3.125e-6, 128, 32),
+                                        (2.5e-6, 160, 40)])
+def test_attached_layer_shear_modulus_matches_the_requested_one(d0, nx, nz):
+    # h = d0 at every resolution (the calibration's ratio); the layer is 40 um thick under a
+    # 60 um gap and 400 um wide (1200-2900 particles).  After 0.12 s the strain is within ~2 %
+    # of its steady value (the random network's slow modes); different realisations of the
+    # network scatter by ~4 % (std) about the calibrated mean.  The issue asks for 10 %.
+    G = 1.0
+    cfg = framework.compose([
+        "scene=shear_layer", "duration=0.12", "output.snapshot_interval=0.12",
+        f"spring.G={G}", "scene.domain.Lx=400e-6", f"scene.domain.Nx={nx}",
+        f"scene.domain.Nz={nz}", f"scene.network.d0={d0}",
+        "scene.bodies.layer.shape.upper=[400e-6,40e-6]"])
+    ds = framework.run(cfg, progress=False)
+    measured = layer_modulus(ds, layer_height=40e-6)
+    gap = cfg.scene.domain.H - 40e-6
+    # the stress is that of Couette flow across the gap above the (nearly still) layer
+    assert measured["tau"] == pytest.approx(1.004e-6 * 998.3 * cfg.scene.lid.U / gap, rel=0.15)
+    assert measured["G"] == pytest.approx(G, rel=0.10)
+
+
+def test_conceptual_scene_has_the_papers_counts():
+    from framework.config import resolve
+    from framework.simulation import Simulation
+
+    sim = Simulation(resolve(framework.compose(["scene=conceptual"])))
+    net = sim.network
+    assert abs(net.n_particles / 920 - 1) < 0.10
+    assert abs(net.n_links / 4651 - 1) < 0.10
+    assert net.n_anchor_links > 0
+    assert sim.connectivity() == (2, pytest.approx(np.mean(net.body == 1)))
