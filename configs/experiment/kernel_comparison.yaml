@@ -1,0 +1,17 @@
+# @package _global_
+# A small sweep: the conceptual scene with both kernels and two shear moduli, 0.5 s each.
+#   biofilm-ib experiment=kernel_comparison
+defaults:
+  - override /scene: conceptual
+
+duration: 0.5
+output:
+  figure: false
+  progress: false
+
+hydra:
+  mode: MULTIRUN
+  sweeper:
+    params:
+      kernel: peskin3,peskin4
+      spring.G: 0.5,1.0
