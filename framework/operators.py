@@ -86,3 +86,17 @@ def advection(grid: Grid, velocity: tuple[np.ndarray, ...]) -> tuple[np.ndarray,
                 acc += (np.roll(flux, -1, axis=ad) - flux) / h
         out.append(acc)
     return tuple(out)
+
+
+def explicit_increment(grid: Grid, velocity: tuple[np.ndarray, ...],
+                       force: tuple[np.ndarray, ...] | None, rho: float, dt: float,
+                       with_advection: bool) -> list[np.ndarray]:
+    """The explicit part of a step, ``dt (f / rho - div(u u))`` per component (m/s)."""
+    out = [np.zeros(u.shape) for u in velocity]
+    if force is not None:
+        for s, f in zip(out, force, strict=True):
+            s += (dt / rho) * f
+    if with_advection:
+        for s, a in zip(out, advection(grid, velocity), strict=True):
+            s -= dt * a
+    return out

@@ -24,7 +24,7 @@ import scipy.fft as sfft
 
 from framework.grid import CHANNEL, Grid
 from framework.hookspecs import hookimpl
-from framework.operators import advection, divergence, gradient_component
+from framework.operators import divergence, explicit_increment, gradient_component
 from framework.protocols import FluidProperties
 
 #: z-transform per field in a channel: (scipy type, DST or DCT, number of transformed rows)
@@ -105,13 +105,9 @@ class FFTSolver:
     def step(self, velocity: tuple[np.ndarray, ...], force: tuple[np.ndarray, ...] | None,
              lid_velocity: float) -> tuple[np.ndarray, ...]:
         g, dt = self.grid, self.dt
-        rhs = [u.copy() for u in velocity]
-        if force is not None:
-            for r, f in zip(rhs, force, strict=True):
-                r += (dt / self.fluid.rho) * f
-        if self.fluid.advection:
-            for r, a in zip(rhs, advection(g, velocity), strict=True):
-                r -= dt * a
+        rhs = explicit_increment(g, velocity, force, self.fluid.rho, dt, self.fluid.advection)
+        for r, u in zip(rhs, velocity, strict=True):
+            r += u
         star = []
         for c, r in enumerate(rhs):
             if self.channel and c == g.dim - 1:
@@ -129,5 +125,5 @@ class FFTSolver:
 
 
 @hookimpl
-def biofilm_ib_fluid_solvers():
+def biofilm_ib_fluid_solvers() -> dict[str, type]:
     return {"fft": FFTSolver}
