@@ -62,6 +62,19 @@ def describe(sim: Simulation) -> str:
     return text
 
 
+def complete_result_exists(cfg: DictConfig, outdir: str | os.PathLike) -> bool:
+    """Whether ``outdir`` holds a complete result of exactly this config."""
+    path = Path(outdir) / RESULT_NAME
+    if not path.exists():
+        return False
+    try:
+        with xr.open_dataset(path) as ds:
+            return (int(ds.attrs.get("complete", 0)) == 1
+                    and ds.attrs.get("config") == OmegaConf.to_yaml(cfg, resolve=True))
+    except (OSError, ValueError):
+        return False
+
+
 def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
         progress: bool | None = None) -> xr.Dataset:
     """Run a composed config; returns the result dataset, and writes ``result.nc`` (and the

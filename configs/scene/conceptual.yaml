@@ -21,6 +21,8 @@ scene:
     advection: true
   lid:
     U: 1.0e-3         # m/s, constant
+    times: null       # or a piecewise-constant schedule: U=null times=[0,3] values=[1e-3,0]
+    values: null
   initial_flow: rest
   network:
     d0: 5.0e-6        # m, lattice spacing

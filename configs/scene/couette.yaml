@@ -20,4 +20,6 @@ scene:
     advection: true
   lid:
     U: 1.0e-3
+    times: null       # or a piecewise-constant schedule: U=null times=[0,3] values=[1e-3,0]
+    values: null
   initial_flow: rest

@@ -19,6 +19,8 @@ scene:
     advection: true
   lid:
     U: 1.0e-3         # shear rate U / H = 10 1/s
+    times: null       # or a piecewise-constant schedule: U=null times=[0,3] values=[1e-3,0]
+    values: null
   initial_flow: couette
   network:
     d0: 2.5e-6

@@ -19,6 +19,8 @@ scene:
     advection: false  # Re = U H / nu = 0.1 and the steady state is a parallel flow
   lid:
     U: 1.0e-3
+    times: null       # or a piecewise-constant schedule: U=null times=[0,3] values=[1e-3,0]
+    values: null
   initial_flow: rest
   network:
     d0: 2.5e-6
