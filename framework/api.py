@@ -13,7 +13,9 @@ from hydra import initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
+from framework import checkpoint
 from framework.config import RunSpec, resolve
+from framework.errors import ConfigError
 from framework.output import to_dataset, write_atomic
 from framework.registry import default_registry
 from framework.simulation import Simulation
@@ -62,6 +64,16 @@ def describe(sim: Simulation) -> str:
     return text
 
 
+def config_yaml(cfg: DictConfig) -> str:
+    """The resolved config as stored in results and checkpoints.
+
+    ``resume`` is left out: it says how a run was carried out, not what was computed.
+    """
+    container = OmegaConf.to_container(cfg, resolve=True)
+    container.pop("resume", None)
+    return OmegaConf.to_yaml(OmegaConf.create(container))
+
+
 def complete_result_exists(cfg: DictConfig, outdir: str | os.PathLike) -> bool:
     """Whether ``outdir`` holds a complete result of exactly this config."""
     path = Path(outdir) / RESULT_NAME
@@ -70,7 +82,7 @@ def complete_result_exists(cfg: DictConfig, outdir: str | os.PathLike) -> bool:
     try:
         with xr.open_dataset(path) as ds:
             return (int(ds.attrs.get("complete", 0)) == 1
-                    and ds.attrs.get("config") == OmegaConf.to_yaml(cfg, resolve=True))
+                    and ds.attrs.get("config") == config_yaml(cfg))
     except (OSError, ValueError):
         return False
 
@@ -80,13 +92,41 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
     """Run a composed config; returns the result dataset, and writes ``result.nc`` (and the
     figure, if ``output.figure``) into ``outdir`` when given.
 
-    A run interrupted by Ctrl-C still returns (and writes) what it has, with the attribute
-    ``complete = 0``.
+    With ``outdir``, checkpoints are written there on the schedule of
+    ``output.checkpoint_interval`` / ``output.checkpoint_wall_interval``, and ``resume=true``
+    continues from the checkpoint found there.  A run interrupted by Ctrl-C still returns (and
+    writes) what it has, with the attribute ``complete = 0``, and leaves a checkpoint.
     """
     spec: RunSpec = resolve(cfg)
+    yaml_text = config_yaml(cfg)
     start = time.perf_counter()
     sim = Simulation(spec)
     log.info(describe(sim))
+    ckpt_path = None
+    if outdir is not None:
+        Path(outdir).mkdir(parents=True, exist_ok=True)
+        ckpt_path = Path(outdir) / checkpoint.CHECKPOINT_NAME
+    record, earlier_wall, resumes = None, 0.0, 0
+    if spec.resume:
+        if ckpt_path is None:
+            raise ConfigError("resume=true: needs the run folder (outdir) of the run to resume")
+        if ckpt_path.exists():
+            record, meta = checkpoint.restore(sim, ckpt_path, yaml_text)
+            earlier_wall, resumes = float(meta["wall_seconds"]), int(meta["resumes"]) + 1
+            log.info("resuming from %s at t = %.6g s (step %d)", ckpt_path, sim.t,
+                     sim.step_count)
+        elif complete_result_exists(cfg, outdir):
+            log.info("resume=true: %s already holds the complete result", outdir)
+            with xr.open_dataset(Path(outdir) / RESULT_NAME) as ds:
+                return ds.load()
+        else:
+            log.info("resume=true: no checkpoint in %s; starting from t = 0", outdir)
+
+    def save_checkpoint(s: Simulation, rec) -> None:
+        checkpoint.save(s, rec, ckpt_path, yaml_text,
+                        earlier_wall + time.perf_counter() - start, resumes)
+
+    hook = save_checkpoint if ckpt_path is not None else None
     show = spec.output.progress if progress is None else progress
     complete = 1
     try:
@@ -94,24 +134,27 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
             from framework.progress import progress_bar
 
             with progress_bar(sim) as callback:
-                record_holder = sim.run(callback)
+                record = sim.run(callback, hook, record)
         else:
-            record_holder = sim.run()
+            record = sim.run(None, hook, record)
     except KeyboardInterrupt:
         log.warning("interrupted at t = %.6g s; writing what the run has", sim.t)
-        record_holder = sim.last_record
+        record = sim.last_record
         complete = 0
-    wall = time.perf_counter() - start
+        if hook is not None:
+            hook(sim, record)
+    wall = earlier_wall + time.perf_counter() - start
     attrs = {
         "source": f"biofilm-ib {_version()}",
         "history": f"{time.strftime('%Y-%m-%dT%H:%M:%S')} biofilm-ib run",
         "package_version": _version(),
-        "config": OmegaConf.to_yaml(cfg, resolve=True),
+        "config": yaml_text,
         "seed": spec.seed,
         "wall_clock_seconds": wall,
         "steps": sim.step_count,
         "dt": spec.dt,
         "complete": complete,
+        "resumed": resumes,
         "dimensions": spec.grid.dim,
         "plugins": ", ".join(f"{fam}={choice.name}" for fam, choice in (
             ("solver", spec.solver), ("kernel", spec.kernel), ("spring", spec.spring),
@@ -124,10 +167,12 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
         for key in ("kappa", "coefficient", "shear_modulus"):
             if hasattr(sim.spring, key):
                 attrs[f"spring_{key}"] = float(getattr(sim.spring, key))
-    ds = to_dataset(sim, record_holder, attrs)
+    ds = to_dataset(sim, record, attrs)
     if outdir is not None:
         outdir = Path(outdir)
         write_atomic(ds, outdir / RESULT_NAME)
+        if complete and ckpt_path.exists():
+            ckpt_path.unlink()  # the result is complete: nothing is left to resume
         if spec.output.figure:
             from framework.figures import flow_figure
 

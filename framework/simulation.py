@@ -17,6 +17,7 @@ A scene without bodies runs only step 6; without anchors no anchor link exists; 
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -175,19 +176,32 @@ class Simulation:
             snaps.setdefault("position", []).append(self.network.positions.copy())
             snaps.setdefault("link_intact", []).append(self.network.alive.astype(np.int8))
 
-    def run(self, progress: Callable[[Simulation], None] | None = None) -> Record:
-        """Run to ``duration``; ``progress`` is called after every step."""
+    def run(self, progress: Callable[[Simulation], None] | None = None,
+            checkpoint: Callable[[Simulation, Record], None] | None = None,
+            record: Record | None = None) -> Record:
+        """Run to ``duration``.
+
+        ``progress`` is called after every step; ``checkpoint`` whenever one is due (every
+        ``output.checkpoint_interval`` of simulated time and every
+        ``output.checkpoint_wall_interval`` of wall-clock time); ``record`` continues the
+        observers of a restored run.
+        """
         spec = self.spec
         n_steps = spec.n_steps
-        metric_every = (max(1, int(round(spec.output.metrics_interval / spec.dt)))
-                        if spec.output.metrics_interval > 0 else max(1, n_steps // 200))
-        snap_every = (max(1, int(round(spec.output.snapshot_interval / spec.dt)))
-                      if spec.output.snapshot_interval > 0 else 0)
-        record = Record()
+        out = spec.output
+        metric_every = (max(1, int(round(out.metrics_interval / spec.dt)))
+                        if out.metrics_interval > 0 else max(1, n_steps // 200))
+        snap_every = (max(1, int(round(out.snapshot_interval / spec.dt)))
+                      if out.snapshot_interval > 0 else 0)
+        checkpoint_every = (max(1, int(round(out.checkpoint_interval / spec.dt)))
+                            if out.checkpoint_interval > 0 else 0)
+        if record is None:
+            record = Record()
+            self.sample(record)
+            if snap_every:
+                self.snapshot(record)
         self.last_record = record  # what an interrupted run still has
-        self.sample(record)
-        if snap_every:
-            self.snapshot(record)
+        last_checkpoint = time.monotonic()
         while self.step_count < n_steps:
             self.step()
             n = self.step_count
@@ -195,6 +209,12 @@ class Simulation:
                 self.sample(record)
             if snap_every and (n % snap_every == 0 or n == n_steps):
                 self.snapshot(record)
+            if checkpoint is not None and n < n_steps:
+                wall_due = (out.checkpoint_wall_interval > 0 and time.monotonic()
+                            - last_checkpoint >= out.checkpoint_wall_interval)
+                if wall_due or (checkpoint_every and n % checkpoint_every == 0):
+                    checkpoint(self, record)
+                    last_checkpoint = time.monotonic()
             if progress is not None:
                 progress(self)
         return record

@@ -1,0 +1,127 @@
+"""Checkpoint and restart, atomic result files, and resilient sweeps."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import framework
+from framework import checkpoint
+from framework.output import write_atomic
+from framework.simulation import Simulation
+
+CLI = str(Path(sys.executable).with_name("biofilm-ib"))
+RUN = ["scene=floc_shear", "duration=0.2", "output.checkpoint_interval=0.02",
+       "output.snapshot_interval=0.05", "output.figure=false", "output.progress=false"]
+#: attributes that record how a run was carried out, not what it computed
+PROVENANCE = ("history", "wall_clock_seconds", "resumed")
+
+
+def _same_result(a: xr.Dataset, b: xr.Dataset) -> None:
+    # Identical, not merely close: the restored state is bit-for-bit the saved one and every
+    # operation after it is deterministic (the same arrays, the same order of operations).
+    xr.testing.assert_identical(a.drop_attrs(deep=False), b.drop_attrs(deep=False))
+    for key, value in a.attrs.items():
+        if key not in PROVENANCE:
+            assert b.attrs[key] == value, key
+
+
+def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
+    framework.run(framework.compose(RUN), outdir=tmp_path / "ref", progress=False)
+    with xr.open_dataset(tmp_path / "ref" / "result.nc") as ref:  # both read back from disk
+        reference = ref.load()
+    run_dir = tmp_path / "killed"
+    proc = subprocess.Popen([CLI, *RUN, f"hydra.run.dir={run_dir}"], cwd=tmp_path,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt = run_dir / checkpoint.CHECKPOINT_NAME
+    deadline = time.monotonic() + 120
+    while not ckpt.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
+    assert ckpt.exists() and not (run_dir / "result.nc").exists()
+    done = subprocess.run([CLI, *RUN, "resume=true", f"hydra.run.dir={run_dir}"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    with xr.open_dataset(run_dir / "result.nc") as resumed:
+        assert resumed.attrs["resumed"] == 1 and resumed.attrs["complete"] == 1
+        _same_result(reference, resumed.load())
+    assert not ckpt.exists()  # a complete result leaves nothing to resume
+
+
+def test_ctrl_c_writes_an_incomplete_result_and_a_checkpoint_that_resumes(tmp_path,
+                                                                          monkeypatch):
+    cfg = framework.compose(RUN)
+    reference = framework.run(cfg, progress=False)
+    original = Simulation.step
+
+    def interrupt_at_step_150(self):
+        if self.step_count == 150:
+            raise KeyboardInterrupt
+        original(self)
+
+    monkeypatch.setattr(Simulation, "step", interrupt_at_step_150)
+    partial = framework.run(cfg, outdir=tmp_path, progress=False)
+    assert partial.attrs["complete"] == 0 and partial.attrs["steps"] == 150
+    with xr.open_dataset(tmp_path / "result.nc") as on_disk:
+        assert on_disk.attrs["complete"] == 0
+    monkeypatch.setattr(Simulation, "step", original)
+    resumed = framework.run(framework.compose(RUN + ["resume=true"]), outdir=tmp_path,
+                            progress=False)
+    _same_result(reference, resumed)
+
+
+def test_resume_refuses_a_checkpoint_of_another_config(tmp_path, monkeypatch):
+    original = Simulation.step
+
+    def interrupt(self):
+        if self.step_count == 10:
+            raise KeyboardInterrupt
+        original(self)
+
+    monkeypatch.setattr(Simulation, "step", interrupt)
+    framework.run(framework.compose(RUN), outdir=tmp_path, progress=False)
+    monkeypatch.setattr(Simulation, "step", original)
+    with pytest.raises(framework.errors.ConfigError, match="different config"):
+        framework.run(framework.compose(RUN + ["resume=true", "spring.G=2"]), outdir=tmp_path,
+                      progress=False)
+
+
+def test_a_failed_write_leaves_the_previous_file(tmp_path, monkeypatch):
+    path = tmp_path / "result.nc"
+    write_atomic(xr.Dataset({"a": ("t", np.arange(3.0))}), path)
+
+    def broken(self, target, *args, **kwargs):
+        Path(target).write_bytes(b"half a file")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
+    with pytest.raises(OSError):
+        write_atomic(xr.Dataset({"a": ("t", np.arange(5.0))}), path)
+    monkeypatch.undo()
+    with xr.open_dataset(path) as ds:
+        assert ds.a.size == 3
+    assert list(tmp_path.iterdir()) == [path]
+
+
+def test_sweep_records_failures_goes_on_and_skips_complete_runs(tmp_path):
+    # job 0 is fine, job 1 goes unstable (stiff springs at a large dt)
+    args = [CLI, "--multirun", "scene=floc_shear", "duration=0.02", "output.figure=false",
+            "spring.G=1,10000", "hydra.sweep.dir=sweep"]
+    first = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert first.returncode != 0
+    sweep = tmp_path / "sweep"
+    assert (sweep / "0" / "result.nc").exists()
+    assert "SimulationUnstable" in (sweep / "1" / "error.txt").read_text()
+    stamp = (sweep / "0" / "result.nc").stat().st_mtime_ns
+    second = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert "skipping" in second.stdout + second.stderr
+    assert (sweep / "0" / "result.nc").stat().st_mtime_ns == stamp
