@@ -42,48 +42,65 @@ def gradient_component(grid: Grid, phi: np.ndarray, d: int) -> np.ndarray:
     return (phi - np.roll(phi, 1, axis=ax)) / grid.h
 
 
+def _edge_flux(grid: Grid, velocity: tuple[np.ndarray, ...], c: int, d: int) -> np.ndarray:
+    """``u_c u_d`` on the edges between the c- and d-faces, each factor a two-point average.
+
+    Symmetric in (c, d).  When one direction is a wall normal, only the interior edge rows
+    1..Nz-1 are returned (the flux through a wall is zero: it carries ``w = 0``).
+    """
+    wall = grid.dim - 1 if grid.kind == CHANNEL else None
+    if wall in (c, d):
+        t = d if c == wall else c  # the tangential direction
+        u_t, w = velocity[t], velocity[wall]
+        u_edge = 0.5 * (u_t[:-1] + u_t[1:])
+        w_inner = w[1:-1]
+        w_edge = 0.5 * (w_inner + np.roll(w_inner, 1, axis=grid.axis(t)))
+        return u_edge * w_edge
+    uc, ud = velocity[c], velocity[d]
+    uc_edge = 0.5 * (uc + np.roll(uc, 1, axis=grid.axis(d)))
+    ud_edge = 0.5 * (ud + np.roll(ud, 1, axis=grid.axis(c)))
+    return uc_edge * ud_edge
+
+
 def advection(grid: Grid, velocity: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
     """Conservative advection ``div(u u_c)`` for every component, on that component's faces.
 
     Fluxes are products of two-point averages (Harlow & Welch 1965); the result is second order
-    and conserves momentum in periodic directions.
+    and conserves momentum in periodic directions.  Each edge flux ``u_c u_d`` serves both
+    components.
     """
     h = grid.h
     dim = grid.dim
     wall = dim - 1 if grid.kind == CHANNEL else None
+    edges = {(c, d): _edge_flux(grid, velocity, c, d) for c in range(dim)
+             for d in range(c + 1, dim)}
     out = []
     for c in range(dim):
         uc = velocity[c]
         ac = grid.axis(c)
-        acc = np.zeros_like(uc)
+        acc = np.empty_like(uc)
+        if c == wall:  # w: centres k = 0..Nz-1, interior faces 1..Nz-1
+            centre = 0.5 * (uc[:-1] + uc[1:])
+            centre *= centre
+            acc[0] = acc[-1] = 0.0
+            np.subtract(centre[1:], centre[:-1], out=acc[1:-1])
+        else:
+            centre = 0.5 * (uc + np.roll(uc, -1, axis=ac))
+            centre *= centre
+            np.subtract(centre, np.roll(centre, 1, axis=ac), out=acc)
         for d in range(dim):
-            ud = velocity[d]
-            ad = grid.axis(d)
             if d == c:
-                if c == wall:  # w: centres k = 0..Nz-1, interior faces 1..Nz-1
-                    centre = 0.5 * (uc[:-1] + uc[1:])
-                    flux = centre * centre
-                    acc[1:-1] += np.diff(flux, axis=0) / h
-                else:
-                    centre = 0.5 * (uc + np.roll(uc, -1, axis=ac))
-                    flux = centre * centre
-                    acc += (flux - np.roll(flux, 1, axis=ac)) / h
-            elif d == wall:  # tangential uc, flux through z-edges k = 0..Nz (zero at walls)
-                uc_edge = 0.5 * (uc[:-1] + uc[1:])  # rows 1..Nz-1
-                w_edge = 0.5 * (ud[1:-1] + np.roll(ud[1:-1], 1, axis=ac))
-                flux = np.zeros((uc.shape[0] + 1,) + uc.shape[1:])
-                flux[1:-1] = uc_edge * w_edge
-                acc += np.diff(flux, axis=0) / h
-            elif c == wall:  # w, tangential flux through edges at offset 0 in d
-                w_edge = 0.5 * (uc[1:-1] + np.roll(uc[1:-1], 1, axis=ad))
-                ud_edge = 0.5 * (ud[:-1] + ud[1:])
-                flux = w_edge * ud_edge
-                acc[1:-1] += (np.roll(flux, -1, axis=ad) - flux) / h
-            else:  # both directions periodic
-                uc_edge = 0.5 * (uc + np.roll(uc, 1, axis=ad))
-                ud_edge = 0.5 * (ud + np.roll(ud, 1, axis=ac))
-                flux = uc_edge * ud_edge
-                acc += (np.roll(flux, -1, axis=ad) - flux) / h
+                continue
+            flux = edges[(min(c, d), max(c, d))]
+            if d == wall:  # tangential uc: d/dz of the z-edge flux, zero at both walls
+                acc[0] += flux[0]
+                acc[1:-1] += flux[1:] - flux[:-1]
+                acc[-1] -= flux[-1]
+            elif c == wall:  # w: d/dx_d of the edge flux on interior rows
+                acc[1:-1] += np.roll(flux, -1, axis=grid.axis(d)) - flux
+            else:
+                acc += np.roll(flux, -1, axis=grid.axis(d)) - flux
+        acc /= h
         out.append(acc)
     return tuple(out)
 
