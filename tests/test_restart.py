@@ -57,39 +57,37 @@ def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
     assert not ckpt.exists()  # a complete result leaves nothing to resume
 
 
+def _interrupt_at(monkeypatch, step: int) -> None:
+    """Make the loop raise KeyboardInterrupt (Ctrl-C) when it reaches ``step``."""
+    original = Simulation.step
+
+    def interrupted(self):
+        if self.step_count == step:
+            raise KeyboardInterrupt
+        original(self)
+
+    monkeypatch.setattr(Simulation, "step", interrupted)
+
+
 def test_ctrl_c_writes_an_incomplete_result_and_a_checkpoint_that_resumes(tmp_path,
                                                                           monkeypatch):
     cfg = framework.compose(RUN)
     reference = framework.run(cfg, progress=False)
-    original = Simulation.step
-
-    def interrupt_at_step_150(self):
-        if self.step_count == 150:
-            raise KeyboardInterrupt
-        original(self)
-
-    monkeypatch.setattr(Simulation, "step", interrupt_at_step_150)
+    _interrupt_at(monkeypatch, 150)
     partial = framework.run(cfg, outdir=tmp_path, progress=False)
     assert partial.attrs["complete"] == 0 and partial.attrs["steps"] == 150
     with xr.open_dataset(tmp_path / "result.nc") as on_disk:
         assert on_disk.attrs["complete"] == 0
-    monkeypatch.setattr(Simulation, "step", original)
+    monkeypatch.undo()
     resumed = framework.run(framework.compose(RUN + ["resume=true"]), outdir=tmp_path,
                             progress=False)
     _same_result(reference, resumed)
 
 
 def test_resume_refuses_a_checkpoint_of_another_config(tmp_path, monkeypatch):
-    original = Simulation.step
-
-    def interrupt(self):
-        if self.step_count == 10:
-            raise KeyboardInterrupt
-        original(self)
-
-    monkeypatch.setattr(Simulation, "step", interrupt)
+    _interrupt_at(monkeypatch, 10)
     framework.run(framework.compose(RUN), outdir=tmp_path, progress=False)
-    monkeypatch.setattr(Simulation, "step", original)
+    monkeypatch.undo()
     with pytest.raises(framework.errors.ConfigError, match="different config"):
         framework.run(framework.compose(RUN + ["resume=true", "spring.G=2"]), outdir=tmp_path,
                       progress=False)
