@@ -25,10 +25,12 @@ from framework.protocols import FluidProperties
 from framework.registry import Registry, default_registry
 from framework.schema import RunSchema, plugin_schema
 
-#: d0 / h above which fluid leaks through a network (error) and the grey zone above which a
-#: warning is given; see docs/validation.md for the measurement behind them.
-LEAK_RATIO_ERROR = 3.0
-LEAK_RATIO_WARNING = 1.5
+#: Network spacing limits, in kernel supports (4 h for peskin4, 3 h for peskin3).  Beyond one
+#: support the kernels of neighbouring lattice sites no longer overlap: the fluid between them
+#: feels no force and streams through the network (error).  Beyond half a support the gaps of
+#: the perturbed network exceed the kernel's reach in places (warning).  docs/validation.md.
+LEAK_SUPPORTS_ERROR = 1.0
+LEAK_SUPPORTS_WARNING = 0.5
 
 
 class ConfigWarning(UserWarning):
@@ -263,16 +265,17 @@ def resolve(cfg: DictConfig, registry: Registry | None = None) -> RunSpec:
         if network.lattice != "hexagonal":
             raise ConfigError(f"scene.network.lattice={network.lattice!r}: allowed is "
                               f"'hexagonal'")
-        ratio = network.d0 / grid.h
-        if ratio > LEAK_RATIO_ERROR:
-            raise ConfigError(f"scene.network.d0={network.d0:g}: is {ratio:.3g} grid cells; "
-                              f"fluid leaks through networks sparser than "
-                              f"{LEAK_RATIO_ERROR:g} h = {LEAK_RATIO_ERROR * grid.h:.4g} m")
-        if ratio > LEAK_RATIO_WARNING:
-            warnings.warn(f"scene.network.d0={network.d0:g} is {ratio:.3g} grid cells: above "
-                          f"{LEAK_RATIO_WARNING:g} h the network lets some fluid through",
-                          ConfigWarning, stacklevel=2)
         support = registry.get("kernel", kernel.name).support
+        ratio = network.d0 / grid.h
+        if ratio > LEAK_SUPPORTS_ERROR * support:
+            raise ConfigError(f"scene.network.d0={network.d0:g}: is {ratio:.3g} grid cells; "
+                              f"fluid leaks through networks sparser than the kernel support "
+                              f"of {kernel.name}, {LEAK_SUPPORTS_ERROR * support:g} h = "
+                              f"{LEAK_SUPPORTS_ERROR * support * grid.h:.4g} m")
+        if ratio > LEAK_SUPPORTS_WARNING * support:
+            warnings.warn(f"scene.network.d0={network.d0:g} is {ratio:.3g} grid cells: above "
+                          f"{LEAK_SUPPORTS_WARNING * support:g} h the perturbed network lets "
+                          f"some fluid through", ConfigWarning, stacklevel=2)
         for name, body_cfg in scene.bodies.items():
             shape_choice = _plugin(registry, "shape", body_cfg.shape,
                                    f"scene.bodies.{name}.shape", name_key="kind")

@@ -27,7 +27,8 @@ CASES = [
     (["scene.domain.Nx=100"], "cells must be square"),
     (["scene.domain.kind=annulus"], "allowed are 'channel', 'box'"),
     (["scene.fluid.nu=0"], "scene.fluid.nu"),
-    (["scene.network.d0=20e-6"], "fluid leaks through networks sparser than 3 h"),
+    (["scene.network.d0=20e-6"], "sparser than the kernel support of peskin4, 4 h"),
+    (["scene.network.d0=15e-6", "kernel=peskin3"], "sparser than the kernel support of peskin3"),
     (["scene.network.perturbation=-0.1"], "must be >= 0"),
     (["scene.network.cutoff=0"], "scene.network.cutoff"),
     (["scene.bodies.floc.shape.radius=1e-7"], "holds no lattice node"),
@@ -70,7 +71,7 @@ def test_unknown_group_option_lists_the_known_ones():
 
 def test_grey_zone_and_unused_settings_warn():
     with pytest.warns(ConfigWarning, match="lets some fluid through"):
-        resolve(framework.compose(["scene.network.d0=8e-6"]))
+        resolve(framework.compose(["scene.network.d0=10e-6"]))
     with pytest.warns(ConfigWarning, match="spring.G=5.0 is unused"):
         resolve(framework.compose(["scene=couette", "spring.G=5"]))
 
