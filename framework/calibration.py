@@ -28,9 +28,10 @@ import scipy.sparse.linalg as spla
 from framework.grid import Grid
 from framework.network import Body, Network, NetworkParams, build_network, link_geometry
 
-#: slab size in units of d0: periodic width(s) and height; and the number of realisations
+#: slab size in lattice periods (2D: d0 along x, d0 vertically; 3D: FCC cube edges sqrt(2) d0):
+#: periodic width(s) and height; whole periods, so the periodic lattice has no seam
 SLAB_2D = (96, 48)
-SLAB_3D = (10, 10, 14)
+SLAB_3D = (7, 7, 10)
 REALISATIONS = 4
 
 
@@ -76,9 +77,13 @@ def slab_modulus(dim: int, params: NetworkParams, seed: int) -> float:
     """Measured ``C`` for one slab realisation (see the module docstring)."""
     d0 = params.d0
     size = SLAB_2D if dim == 2 else SLAB_3D
-    lengths = tuple(float(s) * d0 for s in size[:-1]) + (float(size[-1] + 8) * d0,)
-    grid = Grid.channel(lengths, tuple(size[:-1]) + (size[-1] + 8,))
-    height = size[-1] * d0
+    period = d0 if dim == 2 else np.sqrt(2.0) * d0
+    cells_per_period = 1 if dim == 2 else 2
+    cells = tuple(s * cells_per_period for s in size[:-1]) + (
+        (size[-1] + 8) * cells_per_period,)
+    lengths = tuple(c * period / cells_per_period for c in cells)
+    grid = Grid.channel(lengths, cells)
+    height = size[-1] * period
     net = build_network([Body("slab", _Slab(lengths, height), attached=True)], params, grid,
                         np.random.default_rng(seed))
     n = net.n_particles
@@ -132,7 +137,7 @@ def modulus_coefficient(dim: int, params: NetworkParams) -> float:
         warnings.warn(
             f"no immersed calibration for dim={dim}, perturbation={params.perturbation}, "
             f"cutoff={params.cutoff}: using the free-network estimate C={free:.3f}; the "
-            f"immersed network is stiffer (by ~35 % at the defaults); measure it with "
+            f"immersed network is stiffer (in 2D by 38 % at the defaults); measure it with "
             f"studies/calibration/measure_modulus.py", stacklevel=2)
     return free
 

@@ -23,17 +23,23 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
                 time: float, path: str | Path, title: str = "") -> Path:
     """Speed (colour), instantaneous streamlines and the network, in the x-z plane.
 
-    In 3D the flow is shown in the plane through the middle of the channel in y and the
-    particles are projected onto it.
+    In 3D the flow is shown in the plane of cell centres through the middle of the channel in
+    y (the colour is the full speed there, the streamlines those of the in-plane velocity) and
+    the particles and links are projected onto it.
     """
     centred = centred_velocity(grid, velocity)
     u, w = centred[0], centred[-1]
+    where = ""
     if grid.dim == 3:
         mid = u.shape[1] // 2
+        v = centred[1][:, mid, :]
         u, w = u[:, mid, :], w[:, mid, :]
+        speed = np.sqrt(u * u + v * v + w * w)
+        where = f"  (plane y = {grid.coordinates(1, 0.5)[mid] * UM:.4g} µm, particles projected)"
+    else:
+        speed = np.hypot(u, w)
     x = grid.coordinates(0, 0.5) * UM
     z = grid.coordinates(grid.dim - 1, 0.5) * UM
-    speed = np.hypot(u, w)
     lx, lz = grid.lengths[0] * UM, grid.lengths[-1] * UM
     fig, ax = plt.subplots(figsize=(10, 10 * lz / lx * 0.9 + 1.2), dpi=120)
     mesh = ax.pcolormesh(x, z, speed, shading="auto", cmap="viridis")
@@ -48,7 +54,9 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
         start = start.copy()
         start[:, 0] = np.mod(start[:, 0], grid.lengths[0])
         segs = np.stack([start, start + vec], axis=1)[:, :, [0, -1]] * UM
-        ax.add_collection(LineCollection(segs, colors="0.85", linewidths=0.3, alpha=0.7))
+        # a projected 3D network has ~10 links per particle in front of each other: fainter
+        alpha = 0.7 if grid.dim == 2 else 0.25
+        ax.add_collection(LineCollection(segs, colors="0.85", linewidths=0.3, alpha=alpha))
         p = network.positions
         ax.scatter(np.mod(p[:, 0], grid.lengths[0]) * UM, p[:, -1] * UM, s=2.0, c="tab:red",
                    linewidths=0)
@@ -60,7 +68,7 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
     ax.set_aspect("equal")
     ax.set_xlabel("x (µm)")
     ax.set_ylabel("z (µm)")
-    ax.set_title(f"{title}  t = {time:.4g} s".strip())
+    ax.set_title(f"{title}  t = {time:.4g} s{where}".strip())
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path)

@@ -4,10 +4,10 @@ A body's shape is filled with a hexagonal lattice of spacing ``d0`` (triangular 
 3D), each node is shifted by a uniform random perturbation of standard deviation
 ``perturbation * d0`` per coordinate (Alpkvist & Klapper: 0.8), and every pair of particles of
 the same body closer than ``cutoff * d0`` is linked, with rest length equal to the initial
-distance (a stress-free start).  A particle the perturbation leaves with no link at all is
-dropped: it would be a massless tracer, no part of the material.  Attached bodies also get links
-to fixed anchor points on the floor, spaced ``d0`` under the body's footprint, by the same
-cutoff rule.
+distance (a stress-free start).  A body is the largest connected piece of its network: the few
+particles the perturbation cuts off from it (single ones, or a linked pair) are dropped.
+Attached bodies also get links to fixed anchor points on the floor, spaced ``d0`` under the
+body's footprint, by the same cutoff rule.
 
 Link vectors use the minimum-image convention along periodic directions, so a body may straddle
 the periodic seam.  Positions are kept unwrapped.
@@ -18,6 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from framework.grid import CHANNEL, Grid
@@ -163,13 +165,14 @@ def build_network(bodies: list[Body], params: NetworkParams, grid: Grid,
                              f"the shape larger than d0 or d0 smaller")
         x = _perturb(nodes, params, grid, rng)
         pairs = _pairs_within(x, cutoff, grid)
-        degree = np.bincount(pairs.ravel(), minlength=x.shape[0])
-        if body.attached:
-            degree[x[:, -1] < cutoff] += 1  # may still be linked to the floor below
-        if np.any(degree == 0):  # a particle with no link is no part of the material
-            keep = degree > 0
+        graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                              shape=(len(x), len(x)))
+        _, labels = connected_components(graph, directed=False)
+        keep = labels == np.argmax(np.bincount(labels))
+        if not keep.all():  # pieces the perturbation cut off are no part of the body
             new_index = np.cumsum(keep) - 1
             x = x[keep]
+            pairs = pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]]
             pairs = new_index[pairs]
         links.append(pairs + offset)
         if body.attached:

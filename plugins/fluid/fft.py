@@ -17,11 +17,10 @@ transform; ``D u^{n+1}`` is zero to round-off.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import scipy.fft as sfft
 
+from framework.errors import ConfigError
 from framework.grid import CHANNEL, Grid
 from framework.hookspecs import hookimpl
 from framework.operators import divergence, explicit_increment, gradient_component
@@ -35,11 +34,13 @@ class FFTSolver:
     """Transform-diagonalised fluid solver for channels and periodic boxes (2D and 3D)."""
 
     def __init__(self, grid: Grid, fluid: FluidProperties, dt: float,
-                 workers: int | None = None):
+                 workers: int = 1):
         self.grid = grid
         self.fluid = fluid
         self.dt = float(dt)
-        self.workers = workers or min(2, os.cpu_count() or 1)
+        if workers < 1:
+            raise ConfigError(f"solver.workers={workers}: must be >= 1")
+        self.workers = int(workers)
         self.channel = grid.kind == CHANNEL
         self.periodic_axes = tuple(range(1, grid.dim)) if self.channel else tuple(
             range(grid.dim))

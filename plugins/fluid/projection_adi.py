@@ -70,12 +70,11 @@ Crank-Nicolson member); Chorin (1968), Math. Comp. 22, 745-762; Sherman & Morris
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import scipy.fft as sfft
 from scipy.linalg import lapack
 
+from framework.errors import ConfigError
 from framework.grid import CHANNEL, Grid
 from framework.hookspecs import hookimpl
 from framework.operators import divergence, explicit_increment, gradient_component
@@ -202,17 +201,20 @@ class ProjectionADISolver:
 
     Channels (periodic in x [and y], no-slip floor, ceiling at ``U(t)``) and periodic boxes.
     ``dt``: the time step (s), fixed at construction, when every line solve is factorised.
-    ``workers``: scipy.fft threads for the pressure solve (None: min(2, cores)).
+    ``workers``: scipy.fft threads for the pressure solve (1: fastest on 2 cores up to ~10^5
+    cells, and right when sweeps run several processes).
     """
 
     def __init__(self, grid: Grid, fluid: FluidProperties, dt: float,
-                 workers: int | None = None):
+                 workers: int = 1):
         if not dt > 0.0:
             raise ValueError(f"projection_adi: dt must be positive, got {dt}")
         self.grid = grid
         self.fluid = fluid
         self.dt = float(dt)
-        self.workers = workers or min(2, os.cpu_count() or 1)
+        if workers < 1:
+            raise ConfigError(f"solver.workers={workers}: must be >= 1")
+        self.workers = int(workers)
         self.channel = grid.kind == CHANNEL
         self.wall = grid.dim - 1 if self.channel else None
         self._s = 0.5 * fluid.nu * self.dt / grid.h**2  # a / h^2, dimensionless

@@ -1,0 +1,172 @@
+"""Issue-4 benchmark: the targets on ``experiment=bench_conceptual`` and how the cost scales.
+
+Prints, as markdown tables: the full step and the fluid step alone on the benchmark scene
+(256 x 128 grid over 600 um x 300 um, ~930 particles, ~4700 links), with steps per second and
+simulated seconds per wall-clock hour; the transform floor of the fft solver; where a step's time
+goes; per-step time against grid cells (2D and 3D) and against particle count; peak memory.
+
+    python studies/performance/targets.py            # about 2 minutes on 2 cores
+
+Timings are medians over many steps after a warm-up (time.perf_counter); the machine is shared,
+so compare ratios measured in one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+import warnings
+
+import numpy as np
+
+import framework
+from framework.config import ConfigWarning, resolve
+from framework.grid import Grid
+from framework.ib import SpreadingOperator
+from framework.network import link_forces, link_geometry
+from framework.protocols import FluidProperties
+from framework.registry import get
+from framework.simulation import Simulation
+
+warnings.simplefilter("ignore", ConfigWarning)
+WATER = FluidProperties(rho=998.3, nu=1.004e-6, advection=True)
+
+
+def median_ms(fn, repeats: int, warmup: int = 10) -> float:
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return 1e3 * float(np.median(times))
+
+
+def bench_sim(overrides: list[str]) -> Simulation:
+    return Simulation(resolve(framework.compose(overrides)))
+
+
+def transform_floor_ms(solver, grid: Grid, repeats: int) -> float:
+    """One forward and one inverse transform per velocity component and for the pressure."""
+    rng = np.random.default_rng(0)
+    fields = [(rng.random(grid.velocity_shape(0)), "tangential"),
+              (rng.random((grid.velocity_shape(1)[0] - 2, grid.cells[0])), "normal"),
+              (rng.random(grid.centre_shape), "pressure")]
+
+    def pairs():
+        for a, kind in fields:
+            solver._inverse(solver._forward(a, kind), kind, a.shape)
+
+    return median_ms(pairs, repeats)
+
+
+def table(header: list[str], rows: list[list]) -> None:
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for row in rows:
+        print("| " + " | ".join(str(x) for x in row) + " |")
+    print()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=300)
+    parser.add_argument("--memory-child", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.memory_child:  # peak memory of a bench_conceptual run, measured in its own process
+        sim = bench_sim(["experiment=bench_conceptual"])
+        for _ in range(200):
+            sim.step()
+        print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+        return
+    n = args.repeats
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, numpy {np.__version__}\n")
+
+    # --- the targets ---------------------------------------------------------------------------
+    sim = bench_sim(["experiment=bench_conceptual"])
+    dt = sim.spec.dt
+    for _ in range(30):
+        sim.step()
+    full = median_ms(sim.step, n)
+    fluid_only = bench_sim(["experiment=bench_conceptual", "~scene.bodies", "~scene.network"])
+    fluid = median_ms(fluid_only.step, n)
+    floor = transform_floor_ms(sim.solver, sim.grid, n)
+    net = sim.network
+    print(f"## bench_conceptual: grid {sim.grid.cells[0]} x {sim.grid.cells[1]}, "
+          f"{net.n_particles} particles, {net.n_links} links + {net.n_anchor_links} anchor "
+          f"links, dt = {dt:g} s\n")
+    rows = []
+    for name, ms, target in (("full step", full, "<= 4.5 ms"),
+                             ("fluid step alone", fluid, f"<= 2 x floor = {2 * floor:.2f} ms"),
+                             ("transform floor (3 pairs)", floor, "")):
+        rows.append([name, f"{ms:.2f}", f"{1e3 / ms:.0f}", f"{dt * 3600e3 / ms:.0f}", target])
+    table(["", "ms / step", "steps / s", "simulated s / wall h", "target"], rows)
+
+    # --- where the time goes -------------------------------------------------------------------
+    alive = np.flatnonzero(net.alive)
+    vec, length = link_geometry(net, sim.grid, alive)
+    tension = sim.spring.tension(length, net.rest[alive])
+    forces = link_forces(net, sim.grid, alive, vec, length, tension)
+    parts = [
+        ("interpolate", lambda: sim.operator.interpolate(sim.velocity, 1e-3)),
+        ("link geometry", lambda: link_geometry(net, sim.grid, alive)),
+        ("tensions + breakage", lambda: sim.breakage.broken(
+            length, net.rest[alive], net.initial_rest[alive],
+            sim.spring.tension(length, net.rest[alive]))),
+        ("link forces", lambda: link_forces(net, sim.grid, alive, vec, length, tension)),
+        ("build spreading weights", lambda: SpreadingOperator(sim.grid, sim.kernel,
+                                                              net.positions)),
+        ("spread", lambda: sim.operator.spread(forces[: net.n_particles])),
+        ("fluid step", lambda: sim.solver.step(sim.velocity, sim.force, 1e-3)),
+    ]
+    rows = [[name, f"{median_ms(fn, n):.3f}"] for name, fn in parts]
+    print("## Where a bench_conceptual step goes\n")
+    table(["part", "ms"], rows)
+
+    # --- scaling with grid cells ---------------------------------------------------------------
+    solver_cls = get("solver", "fft")
+    rows = []
+    for cells in ((64, 32), (128, 64), (256, 128), (512, 256), (1024, 512),
+                  (16, 16, 16), (32, 32, 16), (32, 32, 32), (64, 64, 32)):
+        lengths = tuple(c * 2.34375e-6 for c in cells)
+        grid = Grid.channel(lengths, cells)
+        solver = solver_cls(grid, WATER, 2.5e-4)
+        velocity = grid.zero_velocity()
+        ms = median_ms(lambda s=solver, v=velocity: s.step(v, None, 1e-3), max(20, n // 10))
+        cells_n = int(np.prod(cells))
+        rows.append([" x ".join(map(str, cells)), cells_n, f"{ms:.3f}",
+                     f"{1e6 * ms / (cells_n * np.log2(cells_n)):.1f}"])
+    print("## Fluid step (fft, advection on) against grid cells\n")
+    table(["grid", "cells N", "ms / step", "ns / (N log2 N)"], rows)
+
+    # --- scaling with particles ----------------------------------------------------------------
+    rows = []
+    for d0 in (8e-6, 6e-6, 5e-6, 3.5e-6, 2.5e-6, 1.75e-6):
+        s = bench_sim(["experiment=bench_conceptual", f"scene.network.d0={d0}"])
+        for _ in range(5):
+            s.step()
+        ms = median_ms(lambda s=s: (s.operator.interpolate(s.velocity, 1e-3),
+                                    s._spread_network_forces()), max(20, n // 5))
+        rows.append([f"{d0 * 1e6:.1f}", s.network.n_particles, s.network.n_links, f"{ms:.3f}",
+                     f"{1e3 * ms / s.network.n_particles:.2f}"])
+    print("## Particle work (interpolate, tensions, breakage, forces, spread) against particles"
+          " (grid 256 x 128)\n")
+    table(["d0 (um)", "particles", "links", "ms / step", "us / particle"], rows)
+
+    # --- peak memory ---------------------------------------------------------------------------
+    child = subprocess.run([sys.executable, __file__, "--memory-child"], capture_output=True,
+                           text=True, check=True)
+    print(f"Peak memory (max RSS) of a bench_conceptual run, 200 steps, in its own process: "
+          f"{int(child.stdout.split()[-1]) / 1024:.0f} MiB (of which Python, numpy, scipy, "
+          f"xarray and Hydra imports are most)\n")
+
+
+if __name__ == "__main__":
+    main()
