@@ -107,13 +107,23 @@ def advection(grid: Grid, velocity: tuple[np.ndarray, ...]) -> tuple[np.ndarray,
 
 def explicit_increment(grid: Grid, velocity: tuple[np.ndarray, ...],
                        force: tuple[np.ndarray, ...] | None, rho: float, dt: float,
-                       with_advection: bool) -> list[np.ndarray]:
-    """The explicit part of a step, ``dt (f / rho - div(u u))`` per component (m/s)."""
-    out = [np.zeros(u.shape) for u in velocity]
-    if force is not None:
-        for s, f in zip(out, force, strict=True):
-            s += (dt / rho) * f
+                       with_advection: bool, add_velocity: bool = False) -> list[np.ndarray]:
+    """The explicit part of a step, ``dt (f / rho - div(u u))`` per component (m/s).
+
+    With ``add_velocity`` the result is ``u + dt (f / rho - div(u u))``, the right-hand side of
+    a backward-Euler step, built without further temporaries.
+    """
     if with_advection:
-        for s, a in zip(out, advection(grid, velocity), strict=True):
-            s -= dt * a
+        out = list(advection(grid, velocity))
+        for s in out:
+            s *= -dt
+    else:
+        out = [np.zeros(u.shape) for u in velocity]
+    if force is not None:
+        scale = dt / rho
+        for s, f in zip(out, force, strict=True):
+            s += scale * f
+    if add_velocity:
+        for s, u in zip(out, velocity, strict=True):
+            s += u
     return out

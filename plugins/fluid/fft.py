@@ -23,7 +23,7 @@ import scipy.fft as sfft
 from framework.errors import ConfigError
 from framework.grid import CHANNEL, Grid
 from framework.hookspecs import hookimpl
-from framework.operators import divergence, explicit_increment, gradient_component
+from framework.operators import divergence, explicit_increment
 from framework.protocols import FluidProperties
 
 #: z-transform per field in a channel: (scipy type, DST or DCT, number of transformed rows)
@@ -106,9 +106,8 @@ class FFTSolver:
     def step(self, velocity: tuple[np.ndarray, ...], force: tuple[np.ndarray, ...] | None,
              lid_velocity: float) -> tuple[np.ndarray, ...]:
         g, dt = self.grid, self.dt
-        rhs = explicit_increment(g, velocity, force, self.fluid.rho, dt, self.fluid.advection)
-        for r, u in zip(rhs, velocity, strict=True):
-            r += u
+        rhs = explicit_increment(g, velocity, force, self.fluid.rho, dt, self.fluid.advection,
+                                 add_velocity=True)
         star = []
         for c, r in enumerate(rhs):
             if self.channel and c == g.dim - 1:
@@ -120,8 +119,14 @@ class FFTSolver:
                     r[-1] += self.fluid.nu * dt * 2.0 * lid_velocity / g.h**2
                 star.append(self._solve(r, _TANGENTIAL, self._viscous[_TANGENTIAL]))
         phi = self._solve(divergence(g, star), _PRESSURE, self._inv_lap_p)
-        for c in range(g.dim):
-            star[c] -= gradient_component(g, phi, c)
+        phi /= g.h
+        for c in range(g.dim):  # u -= G phi, in place
+            ax = g.axis(c)
+            if self.channel and c == g.dim - 1:
+                star[c][1:-1] -= np.diff(phi, axis=ax)
+            else:
+                star[c] -= phi
+                star[c] += np.roll(phi, 1, axis=ax)
         return tuple(star)
 
 

@@ -48,11 +48,26 @@ def median_ms(fn, repeats: int, warmup: int = 10) -> float:
     return 1e3 * float(np.median(times))
 
 
+def interleaved_ms(fns: list, repeats: int, warmup: int = 10) -> list[float]:
+    """Medians (ms) of several functions timed in turn, so that drifts of the shared machine's
+    speed hit them alike and their ratios are meaningful."""
+    for fn in fns:
+        for _ in range(warmup):
+            fn()
+    times = [[] for _ in fns]
+    for _ in range(repeats):
+        for fn, bucket in zip(fns, times, strict=True):
+            t = time.perf_counter()
+            fn()
+            bucket.append(time.perf_counter() - t)
+    return [1e3 * float(np.median(b)) for b in times]
+
+
 def bench_sim(overrides: list[str]) -> Simulation:
     return Simulation(resolve(framework.compose(overrides)))
 
 
-def transform_floor_ms(solver, grid: Grid, repeats: int) -> float:
+def transform_floor(solver, grid: Grid):
     """One forward and one inverse transform per velocity component and for the pressure."""
     rng = np.random.default_rng(0)
     fields = [(rng.random(grid.velocity_shape(0)), "tangential"),
@@ -63,7 +78,7 @@ def transform_floor_ms(solver, grid: Grid, repeats: int) -> float:
         for a, kind in fields:
             solver._inverse(solver._forward(a, kind), kind, a.shape)
 
-    return median_ms(pairs, repeats)
+    return pairs
 
 
 def table(header: list[str], rows: list[list]) -> None:
@@ -94,20 +109,22 @@ def main() -> None:
     dt = sim.spec.dt
     for _ in range(30):
         sim.step()
-    full = median_ms(sim.step, n)
     fluid_only = bench_sim(["experiment=bench_conceptual", "~scene.bodies", "~scene.network"])
-    fluid = median_ms(fluid_only.step, n)
-    floor = transform_floor_ms(sim.solver, sim.grid, n)
+    for _ in range(30):
+        fluid_only.step()
+    floor_fn = transform_floor(sim.solver, sim.grid)
+    full, fluid, floor = interleaved_ms([sim.step, fluid_only.step, floor_fn], n)
     net = sim.network
     print(f"## bench_conceptual: grid {sim.grid.cells[0]} x {sim.grid.cells[1]}, "
           f"{net.n_particles} particles, {net.n_links} links + {net.n_anchor_links} anchor "
           f"links, dt = {dt:g} s\n")
     rows = []
     for name, ms, target in (("full step", full, "<= 4.5 ms"),
-                             ("fluid step alone", fluid, f"<= 2 x floor = {2 * floor:.2f} ms"),
+                             ("fluid step alone", fluid, "<= 2 x floor"),
                              ("transform floor (3 pairs)", floor, "")):
-        rows.append([name, f"{ms:.2f}", f"{1e3 / ms:.0f}", f"{dt * 3600e3 / ms:.0f}", target])
-    table(["", "ms / step", "steps / s", "simulated s / wall h", "target"], rows)
+        rows.append([name, f"{ms:.2f}", f"{ms / floor:.2f}", f"{1e3 / ms:.0f}",
+                     f"{dt * 3600e3 / ms:.0f}", target])
+    table(["", "ms / step", "x floor", "steps / s", "simulated s / wall h", "target"], rows)
 
     # --- where the time goes -------------------------------------------------------------------
     alive = np.flatnonzero(net.alive)
