@@ -32,30 +32,43 @@ class ComponentWeights:
     ceiling_ghost: np.ndarray | None  # (Np,) summed weight of ghost nodes above the ceiling
 
 
-def _direction_stencil(grid: Grid, kernel: Kernel, coords: np.ndarray, direction: int,
-                       offset: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Indices, weights, signs and ceiling-ghost mask of the 1D stencil along one direction."""
+def _stencils(grid: Grid, kernel: Kernel, positions: np.ndarray) -> dict:
+    """1D stencils for every (direction, offset) a MAC component needs, in one batch.
+
+    Returns ``{(d, offset): (index, signed weight, ceiling-ghost weight or None)}``; each array
+    is (Np, support).  All kernel evaluations happen in a single vectorised call.
+    """
     s = kernel.support
-    xi = coords / grid.h - offset
-    base = np.floor(xi - 0.5 * s).astype(np.int64) + 1
-    idx = base[:, None] + np.arange(s)
-    phi = kernel.phi(xi[:, None] - idx)
-    n = grid.cells[direction]
-    sign = np.ones_like(phi)
-    ghost_top = None
-    if grid.periodic[direction]:
-        idx = np.mod(idx, n)
-    elif offset == 0.5:  # cell-centred along the wall normal: ghosts at k < 0 and k >= n
-        below, above = idx < 0, idx >= n
-        ghost_top = above
-        idx = np.where(below, -1 - idx, np.where(above, 2 * n - 1 - idx, idx))
+    keys = [(d, o) for d in range(grid.dim) for o in (0.0, 0.5)]
+    xi = np.stack([positions[:, d] / grid.h - o for d, o in keys])  # (keys, Np)
+    if hasattr(kernel, "weights"):  # the kernel's own fast path: (first node, weights)
+        base, phi = kernel.weights(xi)
+        idx = base[..., None] + np.arange(s)  # (keys, Np, s)
+    else:
+        base = np.floor(xi - 0.5 * s).astype(np.int64) + 1
+        idx = base[..., None] + np.arange(s)
+        phi = kernel.phi(xi[..., None] - idx)
+    out = {}
+    for k, (d, o) in enumerate(keys):
+        i, p = idx[k], phi[k]
+        n = grid.cells[d]
+        ghost = None
+        if grid.periodic[d]:
+            out[(d, o)] = (np.mod(i, n), p, None)
+            continue
+        sign = np.ones_like(p)
+        if o == 0.5:  # cell-centred along the wall normal: ghosts at k < 0 and k >= n
+            below, above = i < 0, i >= n
+            if above.any():
+                ghost = np.where(above, p, 0.0).sum(axis=1)
+            i = np.where(below, -1 - i, np.where(above, 2 * n - 1 - i, i))
+        else:  # on z-faces, walls at k = 0 and k = n hold w = 0
+            below, above = i < 0, i > n
+            sign[(i == 0) | (i == n)] = 0.0
+            i = np.where(below, -i, np.where(above, 2 * n - i, i))
         sign[below | above] = -1.0
-    else:  # on z-faces, walls at k = 0 and k = n hold w = 0
-        below, above = idx < 0, idx > n
-        sign[below | above] = -1.0
-        sign[(idx == 0) | (idx == n)] = 0.0
-        idx = np.where(below, -idx, np.where(above, 2 * n - idx, idx))
-    return idx, phi, sign, ghost_top
+        out[(d, o)] = (i, p * sign, ghost)
+    return out
 
 
 class SpreadingOperator:
@@ -64,9 +77,10 @@ class SpreadingOperator:
     def __init__(self, grid: Grid, kernel: Kernel, positions: np.ndarray):
         self.grid = grid
         self.n_particles = positions.shape[0]
-        self.components = tuple(self._component(kernel, positions, c) for c in range(grid.dim))
+        stencils = _stencils(grid, kernel, positions)
+        self.components = tuple(self._component(stencils, c) for c in range(grid.dim))
 
-    def _component(self, kernel: Kernel, positions: np.ndarray, c: int) -> ComponentWeights:
+    def _component(self, stencils: dict, c: int) -> ComponentWeights:
         grid = self.grid
         shape = grid.velocity_shape(c)
         offsets = grid.offsets(c)
@@ -74,14 +88,12 @@ class SpreadingOperator:
         index = weight = None
         ceiling_ghost = None
         for d in range(grid.dim):
-            idx, phi, sign, ghost_top = _direction_stencil(grid, kernel, positions[:, d], d,
-                                                           offsets[d])
-            if c == 0 and ghost_top is not None and ghost_top.any():
+            idx, w, ghost = stencils[(d, offsets[d])]
+            if c == 0 and ghost is not None:
                 # Only u sees the moving lid.  The tangential stencils each sum to one (zeroth
                 # moment), so the ghost weight of the full stencil is that of the z stencil.
-                ceiling_ghost = np.where(ghost_top, phi, 0.0).sum(axis=1)
+                ceiling_ghost = ghost
             flat = idx * strides[d]
-            w = phi * sign
             if index is None:
                 index, weight = flat, w
             else:  # tensor product; the later direction varies slowest, like the array

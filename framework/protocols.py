@@ -25,6 +25,11 @@ class Kernel(Protocol):
         """Kernel values at distances ``r`` (in cells), vectorised over any array shape."""
         ...
 
+    # Optional fast path, used by the spreading operator when present:
+    #   weights(xi) -> (first, w): for positions xi (in cells) the index of the first stencil
+    #   node, floor(xi - support/2) + 1, and the `support` weights phi(xi - first - j) in the
+    #   last axis.  tests/test_kernels.py holds it equal to phi.
+
 
 @dataclass(frozen=True)
 class FluidProperties:

@@ -164,3 +164,20 @@ def test_peskin3_reference_values():
     r = np.array([0.0, 0.5, 1.0, 1.5])
     expected = np.array([2.0 / 3.0, 0.5, 1.0 / 6.0, 0.0])
     np.testing.assert_allclose(phi(r), expected, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", KERNELS)
+def test_fast_weights_equal_phi_on_the_stencil(name):
+    """A kernel's optional ``weights`` fast path gives phi at the stencil nodes, whose first
+    node is floor(xi - support/2) + 1 (the generic rule of framework.ib)."""
+    kernel = registry.get("kernel", name)
+    if not hasattr(kernel, "weights"):
+        pytest.skip(f"{name} has no fast path")
+    xi = np.concatenate([np.random.default_rng(3).uniform(-50.0, 50.0, 2000),
+                         np.arange(-4.0, 4.0, 0.5), np.arange(-4.0, 4.0, 0.5) + 1e-15])
+    first, w = kernel.weights(xi)
+    nodes = first[:, None] + np.arange(kernel.support)
+    # equal to phi at its nodes (round-off of the shared square root), and holding the whole
+    # kernel: the weights sum to one, so no node of the support lies outside the stencil
+    np.testing.assert_allclose(w, kernel.phi(xi[:, None] - nodes), atol=1e-15, rtol=1e-13)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-14)

@@ -23,6 +23,19 @@ class Peskin3:
         outer = (5.0 - 3.0 * a - np.sqrt(np.clip(1.0 - 3.0 * (1.0 - a) ** 2, 0.0, None))) / 6.0
         return np.where(a <= 0.5, inner, np.where(a <= 1.5, outer, 0.0))
 
+    def weights(self, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """First stencil node and the three weights for positions ``xi`` (in cells).
+
+        With ``r`` the distance to the nearest node, the three values share one square root,
+        ``q = sqrt(1 - 3 r^2)``: the same values as ``phi``, at a third of the cost.
+        """
+        nearest = np.floor(xi + 0.5)
+        r = xi - nearest
+        q = np.sqrt(np.clip(1.0 - 3.0 * r * r, 0.0, None))
+        w = np.stack([(2.0 - 3.0 * r - q) / 6.0, (1.0 + q) / 3.0, (2.0 + 3.0 * r - q) / 6.0],
+                     axis=-1)
+        return nearest.astype(np.int64) - 1, w
+
 
 @hookimpl
 def biofilm_ib_kernels():

@@ -23,6 +23,19 @@ class Peskin4:
         outer = (5.0 - 2.0 * a - np.sqrt(np.clip(-7.0 + 12.0 * a - 4.0 * a * a, 0.0, None))) / 8.0
         return np.where(a <= 1.0, inner, np.where(a <= 2.0, outer, 0.0))
 
+    def weights(self, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """First stencil node and the four weights for positions ``xi`` (in cells).
+
+        With ``f = xi - floor(xi)`` the four distances 1+f, f, 1-f, 2-f share one square root,
+        ``q = sqrt(1 + 4f - 4f^2)``: the same values as ``phi``, at a quarter of the cost.
+        """
+        first = np.floor(xi)
+        f = xi - first
+        q = np.sqrt(1.0 + 4.0 * f * (1.0 - f))
+        w = np.stack([3.0 - 2.0 * f - q, 3.0 - 2.0 * f + q, 1.0 + 2.0 * f + q,
+                      1.0 + 2.0 * f - q], axis=-1) * 0.125
+        return first.astype(np.int64) - 1, w
+
 
 @hookimpl
 def biofilm_ib_kernels():
