@@ -76,14 +76,15 @@ def test_registered_as_a_fluid_solver() -> None:
     assert registry.get("solver", "projection_adi") is ProjectionADISolver
 
 
+@pytest.mark.parametrize("solver_cls", [ProjectionADISolver, FFTSolver])
 @pytest.mark.parametrize("dim", [2, 3])
-def test_startup_couette_converges_second_order_in_h(dim: int) -> None:
+def test_startup_couette_converges_second_order_in_h(dim: int, solver_cls: type) -> None:
     """Lid started at t = 0 over fluid at rest, against the series solution at 0.1 H^2/nu."""
     errors = []
     for nz in RESOLUTIONS:
         grid = channel(dim, nz)
         steps = nz**2 // 4  # nu dt / h^2 = 0.4 exactly
-        solver = ProjectionADISolver(grid, fluid(), T_VISCOUS / steps)
+        solver = solver_cls(grid, fluid(), T_VISCOUS / steps)
         u = advance(solver, grid.zero_velocity(), steps, lid=U)
         z = face_coordinates(grid, 0)[-1]
         errors.append(np.abs(u[0] - couette_series(z, T_VISCOUS)).max() / U)
@@ -93,8 +94,9 @@ def test_startup_couette_converges_second_order_in_h(dim: int) -> None:
     assert errors[-1] < 1e-3  # 32 cells: 0.03 % of U (measured 3.2e-4)
 
 
+@pytest.mark.parametrize("solver_cls", [ProjectionADISolver, FFTSolver])
 @pytest.mark.parametrize("dim", [2, 3])
-def test_decaying_channel_mode_converges_second_order_in_h(dim: int) -> None:
+def test_decaying_channel_mode_converges_second_order_in_h(dim: int, solver_cls: type) -> None:
     """``u = sin(pi z / H)`` decays as ``exp(-nu (pi/H)^2 t)``.
 
     3D adds periodic dependence so that all three line solves matter: ``u = s(z) cos(2 pi y/L)``
@@ -119,7 +121,7 @@ def test_decaying_channel_mode_converges_second_order_in_h(dim: int) -> None:
                 grid.velocity_shape(1))
             rate += NU * (2 * np.pi / H) ** 2
         exact = [c * np.exp(-rate * t) for c in velocity]
-        solver = ProjectionADISolver(grid, fluid(advection=dim == 2), t / steps)
+        solver = solver_cls(grid, fluid(advection=dim == 2), t / steps)
         u = advance(solver, tuple(velocity), steps)
         scale = U * np.exp(-rate * t)
         errors.append(max(np.abs(a - b).max() for a, b in zip(u, exact, strict=True)) / scale)

@@ -113,13 +113,19 @@ def main() -> None:
     for _ in range(30):
         fluid_only.step()
     floor_fn = transform_floor(sim.solver, sim.grid)
-    full, fluid, floor = interleaved_ms([sim.step, fluid_only.step, floor_fn], n)
+    full = median_ms(sim.step, n)  # consecutive steps, as in a run
+    fluid, floor = interleaved_ms([fluid_only.step, floor_fn], n)
+    ds = framework.run(framework.compose(["experiment=bench_conceptual", "duration=0.5"]),
+                       progress=False)
+    whole_run = 1e3 * ds.attrs["wall_clock_seconds"] / ds.attrs["steps"]
     net = sim.network
     print(f"## bench_conceptual: grid {sim.grid.cells[0]} x {sim.grid.cells[1]}, "
           f"{net.n_particles} particles, {net.n_links} links + {net.n_anchor_links} anchor "
           f"links, dt = {dt:g} s\n")
     rows = []
     for name, ms, target in (("full step", full, "<= 4.5 ms"),
+                             ("whole 0.5 s run incl. set-up and output, per step", whole_run,
+                              ""),
                              ("fluid step alone", fluid, "<= 2 x floor"),
                              ("transform floor (3 pairs)", floor, "")):
         rows.append([name, f"{ms:.2f}", f"{ms / floor:.2f}", f"{1e3 / ms:.0f}",
