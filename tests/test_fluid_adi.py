@@ -3,7 +3,8 @@
 Channel: ``H = 300 um``, water ``nu = 1.004e-6 m^2/s``, ceiling ``U = 1 mm/s``.  Convergence in
 ``h`` runs with ``dt`` proportional to ``h^2`` (a fixed ``nu dt / h^2``), so that the time error
 of the second-order ADI viscous step, ``O(dt^2) = O(h^4)``, stays below the ``O(h^2)`` space
-error and the observed order is the spatial one, 2.  Orders come from successive grid doublings,
+error and the observed order is the spatial one, 2 (for the fft solver, parametrised in, backward
+Euler's O(dt) = O(h^2) falls at the same rate).  Orders come from successive grid doublings,
 ``p = log2(e_h / e_{h/2})``.
 """
 

@@ -5,7 +5,7 @@ Prints three tables (Markdown), each entry the median over ``--repeats`` calls a
 
 1. each registered fluid solver (``framework.registry``), one ``step`` against grid size, 2D and
    3D channels, advection on, a moving lid and a force field (as in a run with bodies); with
-   its default settings and, where it has one, with ``workers=1`` (scipy.fft threads);
+   its default settings (one scipy.fft thread) and, where it has the setting, with ``workers=2``;
 2. the IB coupling against particle count, for each registered kernel: building the
    ``SpreadingOperator`` (the weights, once per step), ``spread`` and ``interpolate``;
 3. one full ``Simulation.step()`` of the conceptual scene (930 particles, 128 x 64) and of the
@@ -70,12 +70,12 @@ def random_state(grid: Grid, rng: np.random.Generator) -> tuple[tuple, tuple]:
 
 def solver_variants() -> list[tuple[str, str, dict]]:
     """(column label, solver name, parameters): each registered solver with its defaults, and
-    again with ``workers=1`` where it takes a ``workers`` setting (scipy.fft threads)."""
+    again with ``workers=2`` where it takes a ``workers`` setting (scipy.fft threads)."""
     variants = []
     for name in available()["solver"]:
         variants.append((name, name, {}))
         if "workers" in inspect.signature(get("solver", name)).parameters:
-            variants.append((f"{name} workers=1", name, {"workers": 1}))
+            variants.append((f"{name} workers=2", name, {"workers": 2}))
     return variants
 
 
