@@ -41,9 +41,9 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
     x = grid.coordinates(0, 0.5) * UM
     z = grid.coordinates(grid.dim - 1, 0.5) * UM
     lx, lz = grid.lengths[0] * UM, grid.lengths[-1] * UM
-    fig, ax = plt.subplots(figsize=(10, 10 * lz / lx * 0.9 + 1.2), dpi=120)
+    fig, ax = plt.subplots(figsize=(10, 8.2 * lz / lx + 1.0), dpi=120, layout="constrained")
     mesh = ax.pcolormesh(x, z, speed, shading="auto", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label="flow speed (m/s)", shrink=0.8)
+    fig.colorbar(mesh, ax=ax, label="flow speed (m/s)", fraction=0.03, pad=0.02)
     if np.any(speed > 0):
         ax.streamplot(x, z, u, w, color="white", linewidth=0.5, density=1.2, arrowsize=0.6)
     if network is not None:
@@ -56,9 +56,9 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
         segs = np.stack([start, start + vec], axis=1)[:, :, [0, -1]] * UM
         # a projected 3D network has ~10 links per particle in front of each other: fainter
         alpha = 0.7 if grid.dim == 2 else 0.25
-        ax.add_collection(LineCollection(segs, colors="0.85", linewidths=0.3, alpha=alpha))
+        ax.add_collection(LineCollection(segs, colors="0.75", linewidths=0.25, alpha=alpha))
         p = network.positions
-        ax.scatter(np.mod(p[:, 0], grid.lengths[0]) * UM, p[:, -1] * UM, s=2.0, c="tab:red",
+        ax.scatter(np.mod(p[:, 0], grid.lengths[0]) * UM, p[:, -1] * UM, s=3.0, c="tab:red",
                    linewidths=0)
         anchors = pts[network.n_particles:]
         if anchors.size:
@@ -69,7 +69,6 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
     ax.set_xlabel("x (µm)")
     ax.set_ylabel("z (µm)")
     ax.set_title(f"{title}  t = {time:.4g} s{where}".strip())
-    fig.tight_layout()
     path = Path(path)
     fig.savefig(path)
     plt.close(fig)
