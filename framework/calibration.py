@@ -109,9 +109,12 @@ def slab_modulus(dim: int, params: NetworkParams, seed: int) -> float:
 #: keyed by (dim, lattice, perturbation, cutoff).  A random network immersed in incompressible
 #: fluid can only relax through divergence-free displacements resolved on the grid, so it is
 #: stiffer than the same network relaxing freely (the free estimate is 0.61 for the defaults).
-#: Realisations of ~1500-2900 particles scatter by about 4 % (std) around the mean.
+#: Realisations of ~1500-2900 particles scatter by about 4 % (std) around the mean.  In 3D
+#: (scene shear_layer3d, d0 = sqrt(2) h, 6400 particles, 3 seeds: 2.560, 2.529, 2.577) the
+#: immersed network is only 5 % stiffer than the free one (2.44).
 IMMERSED_COEFFICIENTS = {
     (2, "hexagonal", 0.8, 1.8): 0.84,
+    (3, "hexagonal", 0.8, 1.8): 2.56,
 }
 
 

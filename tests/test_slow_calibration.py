@@ -29,3 +29,13 @@ def test_immersed_coefficient_of_the_default_network():
         values.append(layer_modulus(ds, 40e-6)["G"] / kappa)
     table = IMMERSED_COEFFICIENTS[(2, "hexagonal", 0.8, 1.8)]
     assert np.mean(values) == pytest.approx(table, rel=0.05)
+
+
+@pytest.mark.slow
+def test_attached_3d_layer_shear_modulus_matches_the_requested_one():
+    # An FCC layer of 6400 particles; realisations scatter by ~1 % and the strain is within ~1 %
+    # of steady at 0.3 s.  A seed the 3D constant was not measured with; 10 % as in 2D.
+    cfg = framework.compose(["scene=shear_layer3d", "seed=5", "spring.G=1.0",
+                             "output.snapshot_interval=0.3"])
+    ds = framework.run(cfg, progress=False)
+    assert layer_modulus(ds, 40e-6)["G"] == pytest.approx(1.0, rel=0.10)

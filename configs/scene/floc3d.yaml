@@ -5,8 +5,8 @@
 # half the shear rate, -U / (2 H) = -5 1/s, about the y axis.  Re = (U/H) R^2 / nu ~ 2e-3.
 # Network: FCC lattice (cube edge sqrt(2) d0, cube axes along x, y, z) with d0 = h = 3.125 um,
 # the paper's perturbation 0.8 d0 and cutoff 1.8 d0: 659 particles and 7569 links at seed 0.
-# Stiffness: spring.G = 1 Pa through the free-network calibration C = 2.33 (kappa = G d0 / C =
-# 1.3e-6 N/m); no immersed 3D value is tabulated yet, hence a warning (studies/stiffness3d).
+# Stiffness: spring.G = 1 Pa through the immersed 3D calibration C = 2.56 (kappa = G d0 / C =
+# 1.2e-6 N/m; framework/calibration.py, measured with scene shear_layer3d).
 # Grid: 64 x 32 x 32 cells (65536); the floc's diameter spans ~10 h.
 # dt: explicit springs.  Measured (0.05-0.1 s runs, seed 0): G = 1 Pa is stable at dt = 3e-3 s
 # and unstable at 4e-3 s (SimulationUnstable after 11 steps); G = 10 Pa stable at 2.5e-4 s,

@@ -7,6 +7,9 @@ does not depend on any earlier calibration.  Also prints the free-network (stati
 
     python studies/calibration/measure_modulus.py --seeds 0 1 2 3 --duration 0.25 \
         scene.domain.Lx=400e-6 scene.domain.Nx=160 "scene.bodies.layer.shape.upper=[400e-6,40e-6]"
+    python studies/calibration/measure_modulus.py --scene shear_layer3d --kappa 0.4 --seeds 0 1 2
+
+In 3D kappa = k_over_d0 * d0 (N/m), so C = G d0 / kappa = G / k_over_d0 as in 2D.
 """
 
 from __future__ import annotations
@@ -26,14 +29,16 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=0.3)
     parser.add_argument("--perturbation", type=float, default=0.8)
     parser.add_argument("--cutoff", type=float, default=1.8)
-    parser.add_argument("--kappa", type=float, default=1.6, help="link stiffness, Pa (2D)")
+    parser.add_argument("--kappa", type=float, default=1.6,
+                        help="spring.k_over_d0: link stiffness in Pa (2D), kappa / d0 (3D)")
+    parser.add_argument("--scene", default="shear_layer", help="shear_layer or shear_layer3d")
     parser.add_argument("overrides", nargs="*", help="extra Hydra overrides for the scene")
     args = parser.parse_args()
     values = []
     print("seed  particles  tau (Pa)   strain     G (Pa)   C_immersed  C_free")
     for seed in args.seeds:
         cfg = framework.compose([
-            "scene=shear_layer", f"seed={seed}", f"duration={args.duration}",
+            f"scene={args.scene}", f"seed={seed}", f"duration={args.duration}",
             f"spring.k_over_d0={args.kappa}", f"scene.network.perturbation={args.perturbation}",
             f"scene.network.cutoff={args.cutoff}", f"output.snapshot_interval={args.duration}",
             "breakage=none", *args.overrides])
@@ -41,7 +46,7 @@ def main() -> None:
         m = layer_modulus(ds, cfg.scene.bodies.layer.shape.upper[-1])
         c_immersed = m["G"] / args.kappa
         params = NetworkParams(d0=1.0, perturbation=args.perturbation, cutoff=args.cutoff)
-        c_free = slab_modulus(2, params, seed)
+        c_free = slab_modulus(int(ds.attrs["dimensions"]), params, seed)
         values.append(c_immersed)
         print(f"{seed:4d}  {ds.attrs['n_particles']:9d}  {m['tau']:.5f}  {m['strain']:.6f}  "
               f"{m['G']:.4f}   {c_immersed:.4f}      {c_free:.4f}")

@@ -33,19 +33,16 @@ from framework.protocols import FluidProperties
 from framework.registry import get
 from framework.simulation import Simulation
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from benchmark import median_time  # noqa: E402  (the sibling script's timing loop)
+
 warnings.simplefilter("ignore", ConfigWarning)
 WATER = FluidProperties(rho=998.3, nu=1.004e-6, advection=True)
 
 
 def median_ms(fn, repeats: int, warmup: int = 10) -> float:
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return 1e3 * float(np.median(times))
+    """Median wall time (ms) of ``fn()``; the timing loop is benchmark.py's."""
+    return 1e3 * median_time(fn, repeats, warmup)
 
 
 def interleaved_ms(fns: list, repeats: int, warmup: int = 10) -> list[float]:
