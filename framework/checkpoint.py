@@ -37,8 +37,8 @@ def save(sim: Simulation, record: Record, path: str | os.PathLike, config: str,
     if net is not None:
         arrays.update(points=net.points, rest=net.rest, alive=net.alive,
                       anchor_force=sim.anchor_force)
-        if sim._previous_length is not None:
-            arrays["previous_length"] = sim._previous_length
+        if sim.previous_length is not None:
+            arrays["previous_length"] = sim.previous_length
     for name, frames in record.snapshots.items():
         arrays[f"snapshot_{name}"] = np.stack(frames)
     meta = {
@@ -82,7 +82,7 @@ def restore(sim: Simulation, path: str | os.PathLike, config: str) -> tuple[Reco
         net.rest[...] = arrays["rest"]
         net.alive[...] = arrays["alive"]
         sim.anchor_force = arrays["anchor_force"]
-        sim._previous_length = arrays.get("previous_length")
+        sim.previous_length = arrays.get("previous_length")
         sim.rng.bit_generator.state = meta["rng"]
         sim.operator = SpreadingOperator(sim.grid, sim.kernel, net.positions)
     record = Record(time=meta["time"], series=meta["series"],

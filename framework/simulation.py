@@ -77,7 +77,7 @@ class Simulation:
             self.rng = np.random.default_rng(spec.seed)
             self.network = build_network(list(spec.bodies), spec.network, grid, self.rng)
             self.initial_positions = self.network.positions.copy()
-            self._previous_length = None
+            self.previous_length = None  # link lengths one step ago, for rate-dependent laws
             self._spread_network_forces()
         self.connectivity = metrics.Connectivity(self.network) if self.network else None
 
@@ -89,8 +89,8 @@ class Simulation:
         vec, length = link_geometry(net, grid, alive)
         rate = None
         if self.spring.needs_rate:
-            rate = (np.zeros_like(length) if self._previous_length is None
-                    else (length - self._previous_length[alive]) / self.spec.dt)
+            rate = (np.zeros_like(length) if self.previous_length is None
+                    else (length - self.previous_length[alive]) / self.spec.dt)
         tension = self.spring.tension(length, net.rest[alive], rate)
         if self.breakage is not None:
             broken = self.breakage.broken(length, net.rest[alive], net.initial_rest[alive],
@@ -100,10 +100,10 @@ class Simulation:
                 keep = ~broken
                 alive, vec, length, tension = alive[keep], vec[keep], length[keep], tension[keep]
         if self.spring.needs_rate:
-            full = np.zeros(net.rest.size) if self._previous_length is None else \
-                self._previous_length
+            full = np.zeros(net.rest.size) if self.previous_length is None else \
+                self.previous_length
             full[alive] = length
-            self._previous_length = full
+            self.previous_length = full
         forces = link_forces(net, grid, alive, vec, length, tension)
         self.anchor_force = forces[net.n_particles:].sum(axis=0)
         self.operator = SpreadingOperator(grid, self.kernel, net.positions)
