@@ -148,16 +148,21 @@ def modulus_coefficient(dim: int, params: NetworkParams) -> float:
 def layer_modulus(ds, layer_height: float, band: tuple[float, float] = (0.15, 0.85)) -> dict:
     """Shear modulus of an attached layer from a finished immersed run (e.g. scene shear_layer).
 
-    The paper's definition, ``G = (F/A) / (dW/H)``: the shear stress is the one the ceiling
-    exerts at the end of the run (at steady state the same stress crosses every height), the
-    strain ``dW/H`` the least-squares slope of the particles' streamwise displacement against
-    their initial height over the interior ``band`` of the layer.  Returns G (Pa), tau (Pa) and
-    the strain.
+    The paper's definition, ``G = (F/A) / (dW/H)``.  The shear stress ``tau`` is the one the
+    ceiling exerts at the end of the run (at steady state the same stress crosses every
+    height).  Two strains: ``G_top`` takes the mean streamwise displacement ``dW`` of the
+    particles within ``2 d0`` of the layer's top over the layer height ``H`` (the paper's words);
+    ``G`` the least-squares slope of displacement against initial height over the interior
+    ``band`` of the layer (free of the loaded top and the anchored base).  Returns both (Pa),
+    tau (Pa) and the interior strain.
     """
     x0 = ds["initial_position"].values
     x1 = ds["position"].values[-1]
     z = x0[:, -1]
+    shift = x1[:, 0] - x0[:, 0]
     inside = (z > band[0] * layer_height) & (z < band[1] * layer_height)
-    strain = float(np.polyfit(z[inside], x1[inside, 0] - x0[inside, 0], 1)[0])
+    strain = float(np.polyfit(z[inside], shift[inside], 1)[0])
+    top = z > layer_height - 2.0 * float(ds.attrs["d0"])
     tau = float(ds["ceiling_shear_stress"].values[-1])
-    return {"G": tau / strain, "tau": tau, "strain": strain}
+    return {"G": tau / strain, "G_top": tau * layer_height / float(np.mean(shift[top])),
+            "tau": tau, "strain": strain}

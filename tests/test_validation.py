@@ -3,8 +3,8 @@
 * A free, circular floc in steady shear translates with the fluid at its centre and spins at
   half the shear rate (the torque-free rotation of a circle in simple shear, Jeffery 1922).
 * An attached layer spanning the periodic width, sheared by the ceiling, strains by tau / G:
-  the shear modulus measured from its displacement is the requested one (the paper's definition
-  of G), at three values of d0.
+  the shear modulus measured from its top displacement (the paper's definition of G), and from
+  its interior displacement gradient, is the requested one at three values of d0.
 * The conceptual scene holds the paper's particle and spring counts.
 """
 
@@ -70,7 +70,8 @@ def test_attached_layer_shear_modulus_matches_the_requested_one(d0, nx, nz):
     gap = cfg.scene.domain.H - 40e-6
     # the stress is that of Couette flow across the gap above the (nearly still) layer
     assert measured["tau"] == pytest.approx(1.004e-6 * 998.3 * cfg.scene.lid.U / gap, rel=0.15)
-    assert measured["G"] == pytest.approx(G, rel=0.10)
+    assert measured["G_top"] == pytest.approx(G, rel=0.10)  # top displacement over height
+    assert measured["G"] == pytest.approx(G, rel=0.10)  # interior displacement gradient
 
 
 def test_conceptual_scene_has_the_papers_counts():
