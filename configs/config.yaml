@@ -28,4 +28,7 @@ hydra:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
     subdir: ${hydra.job.num}
   job:
+    name: biofilm-ib
     chdir: false
+  help:
+    app_name: biofilm-ib

@@ -12,6 +12,7 @@ import logging
 import os
 import sys
 import traceback
+import warnings
 from pathlib import Path
 
 import hydra
@@ -22,6 +23,7 @@ from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 from framework import api
+from framework.config import ConfigWarning, resolve
 from framework.errors import ConfigError, SimulationUnstable
 
 log = logging.getLogger("biofilm_ib")
@@ -71,13 +73,25 @@ _hydra_main = hydra.main(config_path=api.CONFIG_DIR, config_name="config",
                          version_base="1.3")(_task)
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Configuration warnings as one plain line; others as Python prints them."""
+    if issubclass(category, ConfigWarning):
+        print(f"biofilm-ib: warning: {message}", file=file or sys.stderr)
+    else:
+        _python_show_warning(message, category, filename, lineno, file, line)
+
+
+_python_show_warning = warnings.showwarning
+
+
 def _precheck(args: list[str]) -> None:
-    """Compose and resolve a single run's overrides before Hydra makes any folder."""
+    """Compose and resolve a single run's overrides before Hydra makes any folder.
+
+    Its warnings are shown once, here; the run itself then stays quiet about them.
+    """
     if any(a.startswith("-") for a in args):  # --multirun, --cfg, --help, ...: Hydra's business
         return
     overrides = [a for a in args if not a.lstrip("+~").startswith(("hydra.", "hydra/"))]
-    from framework.config import resolve
-
     try:
         resolve(api.compose(overrides))
     except (ConfigError, HydraException, OmegaConfBaseException) as exc:
@@ -85,6 +99,7 @@ def _precheck(args: list[str]) -> None:
             raise
         print(f"biofilm-ib: configuration error: {one_line(exc)}", file=sys.stderr)
         sys.exit(2)
+    warnings.simplefilter("ignore", ConfigWarning)
 
 
 def main() -> None:
@@ -94,6 +109,7 @@ def main() -> None:
     except ConfigError as exc:
         print(f"biofilm-ib: plugin error: {exc}", file=sys.stderr)
         sys.exit(2)
+    warnings.showwarning = _show_warning
     _precheck(sys.argv[1:])
     _hydra_main()
 
