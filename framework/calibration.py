@@ -25,6 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from framework.errors import ConfigWarning
 from framework.grid import Grid
 from framework.network import Body, Network, NetworkParams, build_network, link_geometry
 
@@ -141,7 +142,7 @@ def modulus_coefficient(dim: int, params: NetworkParams) -> float:
             f"no immersed calibration for dim={dim}, perturbation={params.perturbation}, "
             f"cutoff={params.cutoff}: using the free-network estimate C={free:.3f}; the "
             f"immersed network is stiffer (in 2D by 38 % at the defaults); measure it with "
-            f"studies/calibration/measure_modulus.py", stacklevel=2)
+            f"studies/calibration/measure_modulus.py", ConfigWarning, stacklevel=2)
     return free
 
 

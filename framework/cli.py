@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import sys
 import traceback
 import warnings
@@ -93,13 +94,18 @@ def _precheck(args: list[str]) -> None:
         return
     overrides = [a for a in args if not a.lstrip("+~").startswith(("hydra.", "hydra/"))]
     try:
-        resolve(api.compose(overrides))
+        with warnings.catch_warnings(record=True) as shown:
+            warnings.simplefilter("always", ConfigWarning)
+            resolve(api.compose(overrides))
     except (ConfigError, HydraException, OmegaConfBaseException) as exc:
         if _full_errors():
             raise
         print(f"biofilm-ib: configuration error: {one_line(exc)}", file=sys.stderr)
         sys.exit(2)
-    warnings.simplefilter("ignore", ConfigWarning)
+    for w in shown:
+        _show_warning(w.message, w.category, w.filename, w.lineno)
+        warnings.filterwarnings("ignore", message=re.escape(str(w.message)),
+                                category=w.category)
 
 
 def main() -> None:

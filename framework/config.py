@@ -17,7 +17,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from framework.errors import ConfigError
+from framework.errors import ConfigError, ConfigWarning
 from framework.grid import BOX, CHANNEL, Grid
 from framework.lid import LidSchedule
 from framework.network import Body, NetworkParams, lattice_nodes
@@ -31,10 +31,6 @@ from framework.schema import RunSchema, plugin_schema
 #: the perturbed network exceed the kernel's reach in places (warning).  docs/validation.md.
 LEAK_SUPPORTS_ERROR = 1.0
 LEAK_SUPPORTS_WARNING = 0.5
-
-
-class ConfigWarning(UserWarning):
-    """A setting will not be used, or sits in a range where results degrade."""
 
 
 @dataclass(frozen=True)

@@ -7,3 +7,7 @@ class ConfigError(ValueError):
 
 class SimulationUnstable(RuntimeError):
     """The run blew up (non-finite values or a CFL number above one)."""
+
+
+class ConfigWarning(UserWarning):
+    """A setting will not be used, or sits in a range where results degrade."""

@@ -86,6 +86,7 @@ def test_different_seed_different_network():
 
 
 # --- stress-free start -------------------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore::framework.errors.ConfigWarning")  # cutoff 1.7: uncalibrated
 def test_rest_lengths_are_initial_distances_and_tensions_vanish():
     params = NetworkParams(d0=1.0)  # the paper's perturbation 0.8 and the default cutoff
     net = build_network(_scene(), params, GRID, np.random.default_rng(3))
