@@ -60,7 +60,8 @@ per (grid, dt) with LAPACK ``dgttrf``; a solve applies ``dgttrs`` to all grid li
 lines are the right-hand-side columns; no Python loop over lines or along the line).  A cyclic
 system is the tridiagonal one plus a rank-one corner term, removed by Sherman & Morrison (1950)
 with the correction vector precomputed.  The pressure Poisson solve is transform-diagonalised
-(DCT-II in a wall-bounded ``z``, real FFT in the periodic directions), see ``_PressurePoisson``.
+(DCT-II in a wall-bounded ``z``, real FFT in the periodic directions), shared with the ``fft``
+solver through ``framework.spectral``.
 
 References: Peaceman & Rachford (1955), J. SIAM 3, 28-41; Douglas (1962), Numer. Math. 4, 41-63;
 Douglas & Gunn (1964), Numer. Math. 6, 428-453 (their general formulation; here its
@@ -71,14 +72,14 @@ Crank-Nicolson member); Chorin (1968), Math. Comp. 22, 745-762; Sherman & Morris
 from __future__ import annotations
 
 import numpy as np
-import scipy.fft as sfft
 from scipy.linalg import lapack
 
 from framework.errors import ConfigError
 from framework.grid import CHANNEL, Grid
 from framework.hookspecs import hookimpl
-from framework.operators import divergence, explicit_increment, gradient_component
+from framework.operators import divergence, explicit_increment
 from framework.protocols import FluidProperties
+from framework.spectral import Projection, Spectral
 
 #: boundary kinds of a line: cyclic; wall with unknowns on faces (end diagonal -2, w along z);
 #: wall with unknowns at cell centres and ghost reflection (end diagonal -3, u and v along z)
@@ -157,45 +158,6 @@ class _LineSolver:
         return np.moveaxis(x.T.reshape(last.shape), -1, axis)
 
 
-class _PressurePoisson:
-    """``L_p phi = b`` with ``L_p = D G`` (homogeneous Neumann walls, or periodic), mean-free.
-
-    Diagonalised as in ``plugins/fluid/fft.py`` (its pressure branch, deliberately repeated here
-    in a dozen lines so that this module stands alone): DCT-II along a wall-bounded ``z``, real
-    FFT along the periodic axes, eigenvalues ``-(4/h^2) sum_d sin^2(theta_d / 2)`` (1/m^2).
-    """
-
-    def __init__(self, grid: Grid, workers: int):
-        self.workers = workers
-        self.channel = grid.kind == CHANNEL
-        self.axes = tuple(range(1 if self.channel else 0, grid.dim))
-        self.shape = grid.centre_shape
-        lam = np.zeros(())
-        for ax, n in enumerate(self.shape):
-            if self.channel and ax == 0:
-                theta_half = np.pi * np.arange(n) / (2 * n)
-            elif ax == grid.dim - 1:
-                theta_half = np.pi * np.arange(n // 2 + 1) / n
-            else:
-                theta_half = np.pi * np.fft.fftfreq(n)
-            shape = [1] * grid.dim
-            shape[ax] = theta_half.size
-            lam = lam - (4.0 / grid.h**2 * np.sin(theta_half) ** 2).reshape(shape)
-        lam.flat[0] = 1.0  # the constant mode: phi is defined up to a constant
-        self._inverse = 1.0 / lam
-        self._inverse.flat[0] = 0.0
-
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        w = self.workers
-        if self.channel:
-            b = sfft.dct(b, type=2, axis=0, workers=w)
-        b = sfft.rfftn(b, axes=self.axes, workers=w) * self._inverse
-        b = sfft.irfftn(b, s=[self.shape[ax] for ax in self.axes], axes=self.axes, workers=w)
-        if self.channel:
-            b = sfft.idct(b, type=2, axis=0, workers=w)
-        return b
-
-
 class ProjectionADISolver:
     """Chorin projection with ADI viscosity: Peaceman-Rachford (2D), Douglas-Gunn (3D).
 
@@ -235,7 +197,7 @@ class ProjectionADISolver:
                     solvers[(n, kind)] = _LineSolver(n, self._s, kind)
                 lines.append((grid.axis(d), kind, solvers[(n, kind)]))
             self._lines.append(lines)
-        self._pressure = _PressurePoisson(grid, self.workers)
+        self.projection = Projection(Spectral(grid, self.workers))
 
     # --- the viscous sweeps -----------------------------------------------------------------
     def _explicit(self, q: np.ndarray, c: int, d: int) -> np.ndarray:
@@ -295,9 +257,7 @@ class ProjectionADISolver:
                 star.append(w)
             else:
                 star.append(sweep(u, source, c, ceiling))
-        phi = self._pressure.solve(divergence(g, star))
-        for c in range(g.dim):
-            star[c] = star[c] - gradient_component(g, phi, c)
+        self.projection.project_inplace(star)
         return tuple(star)
 
 

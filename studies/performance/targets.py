@@ -73,7 +73,7 @@ def transform_floor(solver, grid: Grid):
 
     def pairs():
         for a, kind in fields:
-            solver._inverse(solver._forward(a, kind), kind, a.shape)
+            solver.spectral.inverse(solver.spectral.forward(a, kind), kind, a.shape)
 
     return pairs
 
