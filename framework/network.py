@@ -128,14 +128,31 @@ def minimum_image(vectors: np.ndarray, grid: Grid) -> np.ndarray:
     return vectors
 
 
-def _pairs_within(points: np.ndarray, radius: float, grid: Grid) -> np.ndarray:
-    """All pairs (i < j) closer than ``radius`` (minimum image), as an (n, 2) array."""
+def _trees(point_sets: list[np.ndarray], radius: float, grid: Grid) -> list[cKDTree]:
+    """k-d trees of point sets in one frame: periodic directions wrapped into [0, L), the
+    others shifted by a common origin and padded so that nothing wraps there."""
     box = np.array([length if periodic else 4.0 * (length + radius)
                     for periodic, length in zip(grid.periodic, grid.lengths, strict=True)])
-    wrapped = np.where(np.array(grid.periodic), np.mod(points, box), points - points.min(0))
-    wrapped = np.minimum(wrapped, np.nextafter(box, 0.0))
-    tree = cKDTree(wrapped, boxsize=box)
+    periodic = np.array(grid.periodic)
+    origin = np.min([p.min(axis=0) for p in point_sets], axis=0)
+    trees = []
+    for points in point_sets:
+        wrapped = np.where(periodic, np.mod(points, box), points - origin)
+        trees.append(cKDTree(np.minimum(wrapped, np.nextafter(box, 0.0)), boxsize=box))
+    return trees
+
+
+def _pairs_within(points: np.ndarray, radius: float, grid: Grid) -> np.ndarray:
+    """All pairs (i < j) closer than ``radius`` (minimum image), as an (n, 2) array."""
+    (tree,) = _trees([points], radius, grid)
     return tree.query_pairs(radius, output_type="ndarray")
+
+
+def _cross_pairs(a: np.ndarray, b: np.ndarray, radius: float, grid: Grid) -> np.ndarray:
+    """All pairs (i in a, j in b) closer than ``radius`` (minimum image), as an (n, 2) array."""
+    tree_a, tree_b = _trees([a, b], radius, grid)
+    found = tree_a.sparse_distance_matrix(tree_b, radius, output_type="ndarray")
+    return np.column_stack([found["i"], found["j"]]).astype(np.int64)
 
 
 def _perturb(nodes: np.ndarray, params: NetworkParams, grid: Grid,
@@ -184,16 +201,14 @@ def build_network(bodies: list[Body], params: NetworkParams, grid: Grid,
             foot_hi = x[near_floor, :-1].max(axis=0)
             axes = [np.arange(np.floor(lo / d0), np.ceil(hi / d0) + 1) * d0 + 0.5 * d0
                     for lo, hi in zip(foot_lo, foot_hi, strict=True)]
-            grid_pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, grid.dim - 1)
-            anchors = np.column_stack([grid_pts, np.zeros(len(grid_pts))])
-            both = np.vstack([x, anchors])
-            pairs_a = _pairs_within(both, cutoff, grid)
-            n = x.shape[0]
-            is_mixed = (pairs_a[:, 0] < n) & (pairs_a[:, 1] >= n)
-            pa = pairs_a[is_mixed]
+            floor_pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, grid.dim - 1)
+            for d in range(grid.dim - 1):  # a footprint spanning a period: one anchor per site
+                floor_pts[:, d] = np.mod(floor_pts[:, d], grid.lengths[d])
+            floor_pts = np.unique(np.round(floor_pts / d0, 9), axis=0) * d0
+            anchors = np.column_stack([floor_pts, np.zeros(len(floor_pts))])
+            pa = _cross_pairs(x, anchors, cutoff, grid)
+            anchor_links.append((pa[:, 0] + offset, pa[:, 1] + sum(len(a) for a in anchor_pts)))
             anchor_pts.append(anchors)
-            anchor_links.append((pa[:, 0] + offset, pa[:, 1] - n + sum(len(a) for a in
-                                                                     anchor_pts[:-1])))
         particles.append(x)
         body_ids.append(np.full(x.shape[0], b))
         offset += x.shape[0]
