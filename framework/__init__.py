@@ -1,7 +1,8 @@
 """biofilm-ib: an immersed-boundary particle model of biofilm in sheared channel flow.
 
 The core knows no concrete solver, kernel or law: those are plugins found through
-``framework.registry``.  The Python API is ``compose(overrides)`` and ``run(cfg, outdir)``.
+``framework.registry``.  The Python API is ``compose(overrides)``, ``run(cfg, outdir)``
+and ``make_simulation(cfg)``.
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -11,6 +12,6 @@ try:
 except PackageNotFoundError:  # running from a checkout that is not installed
     __version__ = "0.0.0+unknown"
 
-from framework.api import compose, run  # noqa: E402
+from framework.api import compose, make_simulation, run  # noqa: E402
 
-__all__ = ["__version__", "compose", "run"]
+__all__ = ["__version__", "compose", "make_simulation", "run"]

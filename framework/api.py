@@ -1,4 +1,9 @@
-"""The Python API: compose a config from overrides, run it, get an xarray.Dataset back."""
+"""The Python API: compose a config from overrides, run it, get an xarray.Dataset back.
+
+``run`` is a composition of named parts: resolve the config, build the simulation and its
+observers, resume from a checkpoint if asked, run the loop, assemble and write the result, and
+let the observers finish (figure, checkpoint clean-up).
+"""
 
 from __future__ import annotations
 
@@ -14,29 +19,41 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
 from framework import checkpoint
-from framework.config import RunSpec, resolve
+from framework.config import PluginChoice, RunSpec, resolve
 from framework.errors import ConfigError
+from framework.families import CHOICE, FAMILIES, MANY
+from framework.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
 from framework.output import to_dataset, write_atomic
-from framework.registry import default_registry
-from framework.simulation import Simulation
+from framework.registry import Registry, default_registry
+from framework.schema import plugin_defaults
+from framework.simulation import Simulation, build
 
 log = logging.getLogger("biofilm_ib")
 
 CONFIG_DIR = str(Path(__file__).resolve().parent.parent / "configs")
 RESULT_NAME = "result.nc"
-FIGURE_NAME = "figure.png"
 
 
-def register_plugin_configs() -> None:
-    """Store the config nodes that plugins ship in code (third-party plugins without YAML)."""
+def register_plugin_configs(registry: Registry) -> None:
+    """Store a Hydra config node for every ``choice`` and ``many`` plugin, with the defaults of
+    its constructor (so ``spring=jeffreys spring.relaxation_time=60`` works for any registered
+    law, built-in or third-party, with no YAML file), plus the nodes plugins ship."""
     store = ConfigStore.instance()
-    for group, name, node in default_registry().config_nodes():
+    for family, spec in FAMILIES.items():
+        if spec.placement not in (CHOICE, MANY):
+            continue
+        for name in registry.available()[family]:
+            node = plugin_defaults(family, name, registry.get(family, name))
+            store.store(group=family, name=name,
+                        node=node if spec.placement == CHOICE else {name: node})
+    for group, name, node in registry.config_nodes():
         store.store(group=group, name=name, node=node)
 
 
-def compose(overrides: list[str] | None = None, config_name: str = "config") -> DictConfig:
+def compose(overrides: list[str] | None = None, config_name: str = "config",
+            registry: Registry | None = None) -> DictConfig:
     """The project's config composed with Hydra, as ``biofilm-ib OVERRIDES...`` would see it."""
-    register_plugin_configs()
+    register_plugin_configs(registry or default_registry())
     with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
         return hydra_compose(config_name=config_name, overrides=list(overrides or []))
 
@@ -49,18 +66,19 @@ def _version() -> str:
 
 def describe(sim: Simulation) -> str:
     """A one-paragraph summary of what a run holds, printed at start."""
-    g = sim.grid
+    g, spec = sim.grid, sim.spec
     cells = " x ".join(str(n) for n in g.cells)
-    text = (f"scene '{sim.spec.scene}': {g.kind} {cells} cells, h = {g.h * 1e6:.4g} um, "
-            f"dt = {sim.spec.dt:g} s, {sim.spec.n_steps} steps, solver {sim.spec.solver.name}")
+    text = (f"scene '{spec.scene}': {g.kind} {cells} cells, h = {g.h * 1e6:.4g} um, "
+            f"dt = {spec.dt:g} s, {spec.n_steps} steps, solver {spec.solver.name}, integrator "
+            f"{spec.integrator.name}")
     net = sim.network
     if net is not None:
         text += (f"; {net.n_particles} particles, {net.n_links} links, "
-                 f"{net.n_anchor_links} anchor links; kernel {sim.spec.kernel.name}, spring "
-                 f"{sim.spec.spring.name}, breakage {sim.spec.breakage.name}")
-        modulus = getattr(sim.spring, "shear_modulus", None)
-        if modulus is not None:
-            text += f"; network shear modulus {modulus:.4g} Pa"
+                 f"{net.n_anchor_links} anchor links; kernel {spec.kernel.name}, spring "
+                 f"{spec.spring.name}, breakage {spec.breakage.name}")
+        moduli = [getattr(g.law, "shear_modulus", None) for g in sim.mechanics.groups]
+        if moduli and moduli[0] is not None:
+            text += f"; network shear modulus {moduli[0]:.4g} Pa"
     return text
 
 
@@ -87,95 +105,122 @@ def complete_result_exists(cfg: DictConfig, outdir: str | os.PathLike) -> bool:
         return False
 
 
-def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
-        progress: bool | None = None) -> xr.Dataset:
-    """Run a composed config; returns the result dataset, and writes ``result.nc`` (and the
-    figure, if ``output.figure``) into ``outdir`` when given.
+def make_simulation(cfg: DictConfig, registry: Registry | None = None) -> Simulation:
+    """The simulation a composed config describes, built (bodies materialised) but not run:
+    for stepping it by hand, benchmarks and notebooks."""
+    registry = registry or default_registry()
+    return Simulation(resolve(cfg, registry), registry)
 
-    With ``outdir``, checkpoints are written there on the schedule of
-    ``output.checkpoint_interval`` / ``output.checkpoint_wall_interval``, and ``resume=true``
-    continues from the checkpoint found there.  A run interrupted by Ctrl-C still returns (and
-    writes) what it has, with the attribute ``complete = 0``, and leaves a checkpoint.
-    """
-    spec: RunSpec = resolve(cfg)
-    yaml_text = config_yaml(cfg)
-    start = time.perf_counter()
-    sim = Simulation(spec)
-    log.info(describe(sim))
-    ckpt_path = None
-    if outdir is not None:
-        Path(outdir).mkdir(parents=True, exist_ok=True)
-        ckpt_path = Path(outdir) / checkpoint.CHECKPOINT_NAME
-    record, earlier_wall, resumes = None, 0.0, 0
-    if spec.resume:
-        if ckpt_path is None:
-            raise ConfigError("resume=true: needs the run folder (outdir) of the run to resume")
-        if ckpt_path.exists():
-            record, meta = checkpoint.restore(sim, ckpt_path, yaml_text)
-            earlier_wall, resumes = float(meta["wall_seconds"]), int(meta["resumes"]) + 1
-            log.info("resuming from %s at t = %.6g s (step %d)", ckpt_path, sim.t,
-                     sim.step_count)
-        elif complete_result_exists(cfg, outdir):
-            log.info("resume=true: %s already holds the complete result", outdir)
-            with xr.open_dataset(Path(outdir) / RESULT_NAME) as ds:
-                return ds.load()
-        else:
-            log.info("resume=true: no checkpoint in %s; starting from t = 0", outdir)
 
-    def save_checkpoint(s: Simulation, rec) -> None:
-        checkpoint.save(s, rec, ckpt_path, yaml_text,
-                        earlier_wall + time.perf_counter() - start, resumes)
+# --- the parts of a run ----------------------------------------------------------------------
+def build_observers(spec: RunSpec, run: RunContext, registry: Registry,
+                    progress: bool | None) -> list:
+    """The observers the config asks for, in calling order; ``progress`` (if not None) adds or
+    removes the progress bar."""
+    chosen = dict(spec.observers)
+    if progress is False:
+        chosen.pop("progress", None)
+    elif progress and "progress" not in chosen:
+        chosen["progress"] = PluginChoice("progress")
+    observers = []
+    for name, choice in chosen.items():
+        observer = build(registry, "observers", choice, run, where=f"observers.{name}")
+        observer.name = name
+        observers.append(observer)
+    return sorted(observers, key=lambda o: o.order)
 
-    hook = save_checkpoint if ckpt_path is not None else None
-    show = spec.output.progress if progress is None else progress
-    complete = 1
+
+def _resume(sim: Simulation, run: RunContext) -> None:
+    """Continue from the run folder's checkpoint, if there is one."""
+    path = Path(run.outdir) / checkpoint.CHECKPOINT_NAME
+    if path.exists():
+        meta = checkpoint.restore(path, sim, run.config_text)
+        run.earlier_wall_seconds, run.resumes = meta["wall_seconds"], meta["resumes"] + 1
+        log.info("resuming from %s at t = %.6g s (step %d)", path, sim.state.t, sim.state.step)
+    else:
+        log.info("resume=true: no checkpoint in %s; starting from t = 0", run.outdir)
+
+
+def _loop(sim: Simulation) -> str:
+    """Run to the end; the outcome, after every observer has finished."""
     try:
-        if show:
-            from framework.progress import progress_bar
-
-            with progress_bar(sim) as callback:
-                record = sim.run(callback, hook, record)
-        else:
-            record = sim.run(None, hook, record)
+        sim.run()
+        outcome = COMPLETE
     except KeyboardInterrupt:
-        log.warning("interrupted at t = %.6g s; writing what the run has", sim.t)
-        record = sim.last_record
-        complete = 0
-        if hook is not None:
-            hook(sim, record)
-    wall = earlier_wall + time.perf_counter() - start
+        log.warning("interrupted at t = %.6g s; writing what the run has", sim.state.t)
+        outcome = INTERRUPTED
+    except BaseException:
+        for observer in sim.observers:
+            observer.finish(sim, FAILED)
+        raise
+    for observer in sim.observers:
+        observer.finish(sim, outcome)
+    return outcome
+
+
+def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
+    spec = sim.spec
     attrs = {
         "source": f"biofilm-ib {_version()}",
         "history": f"{time.strftime('%Y-%m-%dT%H:%M:%S')} biofilm-ib run",
         "package_version": _version(),
-        "config": yaml_text,
+        "config": run.config_text,
         "seed": spec.seed,
-        "wall_clock_seconds": wall,
-        "steps": sim.step_count,
+        "wall_clock_seconds": run.wall_seconds(),
+        "steps": sim.state.step,
         "dt": spec.dt,
-        "complete": complete,
-        "resumed": resumes,
+        "complete": int(complete),
+        "resumed": run.resumes,
         "dimensions": spec.grid.dim,
-        "plugins": ", ".join(f"{fam}={choice.name}" for fam, choice in (
-            ("solver", spec.solver), ("kernel", spec.kernel), ("spring", spec.spring),
-            ("breakage", spec.breakage))),
-        "third_party_plugins": ", ".join(default_registry().distributions()) or "none",
+        "plugins": ", ".join(f"{family}={getattr(spec, family).name}" for family in (
+            "solver", "kernel", "spring", "breakage", "integrator")),
+        "third_party_plugins": ", ".join(run.registry.distributions()) or "none",
     }
-    if sim.network is not None:
-        attrs.update({"n_particles": sim.network.n_particles, "n_links": sim.network.n_links,
-                      "n_anchor_links": sim.network.n_anchor_links, "d0": spec.network.d0})
+    net = sim.network
+    if net is not None:
+        attrs.update({"n_particles": net.n_particles, "n_links": net.n_links,
+                      "n_anchor_links": net.n_anchor_links, "d0": net.d0})
+        laws = [g.law for g in sim.mechanics.groups]
         for key in ("kappa", "coefficient", "shear_modulus"):
-            if hasattr(sim.spring, key):
-                attrs[f"spring_{key}"] = float(getattr(sim.spring, key))
-    ds = to_dataset(sim, record, attrs)
+            values = [getattr(law, key, None) for law in laws]
+            if all(v is not None for v in values):
+                attrs[f"spring_{key}"] = float(values[0]) if len(values) == 1 else [
+                    float(v) for v in values]
+    return attrs
+
+
+def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
+        progress: bool | None = None, registry: Registry | None = None) -> xr.Dataset:
+    """Run a composed config; returns the result dataset, and writes ``result.nc`` (and what
+    the observers write: the figure, checkpoints) into ``outdir`` when given.
+
+    ``resume=true`` continues from the checkpoint found in ``outdir``.  A run interrupted by
+    Ctrl-C still returns (and writes) what it has, with the attribute ``complete = 0``, and
+    leaves a checkpoint.
+    """
+    registry = registry or default_registry()
+    spec = resolve(cfg, registry)
+    started = time.perf_counter()
+    sim = Simulation(spec, registry)
+    log.info(describe(sim))
     if outdir is not None:
         outdir = Path(outdir)
-        write_atomic(ds, outdir / RESULT_NAME)
-        if complete and ckpt_path.exists():
-            ckpt_path.unlink()  # the result is complete: nothing is left to resume
-        if spec.output.figure:
-            from framework.figures import flow_figure
-
-            flow_figure(sim.grid, sim.velocity, sim.network, sim.t, outdir / FIGURE_NAME,
-                        title=f"scene {spec.scene}")
+        outdir.mkdir(parents=True, exist_ok=True)
+    context = RunContext(sim=sim, outdir=outdir, config_text=config_yaml(cfg),
+                         registry=registry, started=started)
+    sim.observers = build_observers(spec, context, registry, progress)
+    if spec.resume:
+        if outdir is None:
+            raise ConfigError("resume=true: needs the run folder (outdir) of the run to resume")
+        if not (outdir / checkpoint.CHECKPOINT_NAME).exists() and complete_result_exists(
+                cfg, outdir):
+            log.info("resume=true: %s already holds the complete result", outdir)
+            with xr.open_dataset(outdir / RESULT_NAME) as ds:
+                return ds.load()
+        _resume(sim, context)
+    complete = _loop(sim) == COMPLETE
+    ds = to_dataset(sim, _attributes(sim, context, complete))
+    path = write_atomic(ds, outdir / RESULT_NAME) if outdir is not None else None
+    for observer in sim.observers:
+        observer.after_result(sim, path, complete)
     return ds

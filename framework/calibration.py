@@ -27,7 +27,7 @@ import scipy.sparse.linalg as spla
 
 from framework.errors import ConfigWarning
 from framework.grid import Grid
-from framework.network import Body, Network, NetworkParams, build_network, link_geometry
+from framework.network import LatticeBody, Network, NetworkParams, build_network, link_geometry
 
 #: slab size in lattice periods (2D: d0 along x, d0 vertically; 3D: FCC cube edges sqrt(2) d0):
 #: periodic width(s) and height; whole periods, so the periodic lattice has no seam
@@ -57,7 +57,7 @@ def stiffness_matrix(network: Network, grid: Grid, kappa: float = 1.0) -> sp.csr
     adds to its particle's diagonal block.
     """
     n, dim = network.n_particles, network.points.shape[1]
-    vec, length = link_geometry(network, grid)
+    vec, length = link_geometry(network.points, network, grid)
     e = vec / np.maximum(length, 1e-12 * network.d0)[:, None]
     block = kappa * e[:, :, None] * e[:, None, :]  # (L, dim, dim)
     i, j = network.link_i, network.link_j
@@ -85,8 +85,8 @@ def slab_modulus(dim: int, params: NetworkParams, seed: int) -> float:
     lengths = tuple(c * period / cells_per_period for c in cells)
     grid = Grid.channel(lengths, cells)
     height = size[-1] * period
-    net = build_network([Body("slab", _Slab(lengths, height), attached=True)], params, grid,
-                        np.random.default_rng(seed))
+    net = build_network([LatticeBody("slab", _Slab(lengths, height), attached=True)], params,
+                        grid, np.random.default_rng(seed))
     n = net.n_particles
     z = net.positions[:, -1]
     # particles with few links are floppy (free to move without straining the network); they
@@ -144,6 +144,17 @@ def modulus_coefficient(dim: int, params: NetworkParams) -> float:
             f"immersed network is stiffer (in 2D by 38 % at the defaults); measure it with "
             f"studies/calibration/measure_modulus.py", ConfigWarning, stacklevel=2)
     return free
+
+
+def per_link(modulus: float, dim: int, params: NetworkParams) -> float:
+    """The link coefficient that gives a network the macroscopic ``modulus``.
+
+    ``G = C kappa d0**(2 - dim)``, so ``kappa = G d0**(dim - 2) / C`` (Pa -> N/m per m of depth
+    in 2D, N/m in 3D), with ``C = modulus_coefficient``.  The same constant maps a network
+    viscosity (Pa s) to the dashpot coefficient of a link.  Every spring law that takes
+    physical moduli uses this one mapping.
+    """
+    return float(modulus) * params.d0 ** (dim - 2) / modulus_coefficient(dim, params)
 
 
 def layer_modulus(ds, layer_height: float, band: tuple[float, float] = (0.15, 0.85)) -> dict:

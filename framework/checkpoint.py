@@ -1,12 +1,14 @@
 """Checkpoints: everything a run needs to continue exactly where it was.
 
-One ``checkpoint.npz`` per run folder holds the fluid velocity, the force field spread at the
-current positions (the next fluid step uses it), the particles, the link table (rest lengths
-and intact flags), the spring law's memory of the previous link lengths, the RNG state, the
-time and step count, and the observers' record so far, with the config it belongs to.  It is
-written to a temporary name and renamed, so a kill at any moment leaves the previous complete
-checkpoint or none.  The spreading weights are not stored: they are a function of the
-positions and are rebuilt identically.
+One ``checkpoint.npz`` per run folder holds the ``State`` (``framework.state``: time, step,
+velocity, positions, link table with the laws' memory, the solver's memory, the random
+generator), the state of every observer, the config it belongs to and the run's bookkeeping
+(wall seconds so far, how many times it was resumed).  Both are stored through
+``framework.state.encode`` without naming a field: a new law's memory or a new observer's record
+is carried without a change here.  The file is written to a temporary name, flushed and renamed,
+so a kill at any moment leaves the previous complete checkpoint or none.  Nothing derived is
+stored: the spreading weights and force evaluations are functions of the positions and are
+rebuilt identically.
 """
 
 from __future__ import annotations
@@ -14,41 +16,29 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from framework.errors import ConfigError
-from framework.ib import SpreadingOperator
-from framework.simulation import Record, Simulation
+from framework.state import decode, encode
+
+if TYPE_CHECKING:
+    from framework.observers import RunContext
+    from framework.simulation import Simulation
 
 CHECKPOINT_NAME = "checkpoint.npz"
+DESCRIPTION = "__description__"
 
 
-def save(sim: Simulation, record: Record, path: str | os.PathLike, config: str,
-         wall_seconds: float, resumes: int) -> Path:
-    """Write a checkpoint of ``sim`` and ``record`` atomically."""
-    arrays: dict[str, np.ndarray] = {}
-    for c, u in enumerate(sim.velocity):
-        arrays[f"velocity_{c}"] = u
-    if sim.force is not None:
-        for c, f in enumerate(sim.force):
-            arrays[f"force_{c}"] = f
-    net = sim.network
-    if net is not None:
-        arrays.update(points=net.points, rest=net.rest, alive=net.alive,
-                      anchor_force=sim.anchor_force)
-        if sim.previous_length is not None:
-            arrays["previous_length"] = sim.previous_length
-    for name, frames in record.snapshots.items():
-        arrays[f"snapshot_{name}"] = np.stack(frames)
-    meta = {
-        "config": config, "t": sim.t, "step_count": sim.step_count,
-        "wall_seconds": wall_seconds, "resumes": resumes,
-        "rng": sim.rng.bit_generator.state if net is not None else None,
-        "time": record.time, "series": record.series, "snapshot_time": record.snapshot_time,
-        "snapshot_names": list(record.snapshots),
-    }
-    arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+def save(path: str | os.PathLike, sim: Simulation, run: RunContext) -> Path:
+    """Write a checkpoint of ``sim`` and its observers atomically."""
+    tree = {"state": sim.state,
+            "observers": {observer.name: observer.state() for observer in sim.observers},
+            "config": run.config_text, "wall_seconds": run.wall_seconds(),
+            "resumes": run.resumes}
+    description, arrays = encode(tree)
+    arrays[DESCRIPTION] = np.frombuffer(json.dumps(description).encode(), dtype=np.uint8)
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp.npz")
     try:
@@ -63,30 +53,18 @@ def save(sim: Simulation, record: Record, path: str | os.PathLike, config: str,
     return path
 
 
-def restore(sim: Simulation, path: str | os.PathLike, config: str) -> tuple[Record, dict]:
-    """Put a freshly built ``sim`` into the checkpointed state; return the record and meta."""
+def restore(path: str | os.PathLike, sim: Simulation, config_text: str) -> dict:
+    """Put a freshly built ``sim`` and its observers into the checkpointed state; returns the
+    bookkeeping (``wall_seconds``, ``resumes``)."""
     with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
-    meta = json.loads(arrays.pop("meta").tobytes().decode())
-    if meta["config"] != config:
+    description = json.loads(arrays.pop(DESCRIPTION).tobytes().decode())
+    tree = decode(description, arrays)
+    if tree["config"] != config_text:
         raise ConfigError(f"resume=true: the checkpoint {path} belongs to a different config; "
                           f"resume with the overrides of the original run")
-    sim.t = float(meta["t"])
-    sim.step_count = int(meta["step_count"])
-    sim.velocity = tuple(arrays[f"velocity_{c}"] for c in range(sim.grid.dim))
-    if "force_0" in arrays:
-        sim.force = tuple(arrays[f"force_{c}"] for c in range(sim.grid.dim))
-    net = sim.network
-    if net is not None:
-        net.points[...] = arrays["points"]
-        net.rest[...] = arrays["rest"]
-        net.alive[...] = arrays["alive"]
-        sim.anchor_force = arrays["anchor_force"]
-        sim.previous_length = arrays.get("previous_length")
-        sim.rng.bit_generator.state = meta["rng"]
-        sim.operator = SpreadingOperator(sim.grid, sim.kernel, net.positions)
-    record = Record(time=meta["time"], series=meta["series"],
-                    snapshot_time=meta["snapshot_time"],
-                    snapshots={name: list(arrays[f"snapshot_{name}"])
-                               for name in meta["snapshot_names"]})
-    return record, meta
+    sim.state = tree["state"]
+    for observer in sim.observers:
+        if observer.name in tree["observers"]:
+            observer.restore(tree["observers"][observer.name])
+    return {"wall_seconds": float(tree["wall_seconds"]), "resumes": int(tree["resumes"])}

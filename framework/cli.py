@@ -24,8 +24,9 @@ from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 from framework import api
-from framework.config import ConfigWarning, resolve
-from framework.errors import ConfigError, SimulationUnstable
+from framework.config import resolve
+from framework.errors import ConfigError, ConfigWarning, SimulationUnstable
+from framework.registry import default_registry
 
 log = logging.getLogger("biofilm_ib")
 ERROR_FILE = "error.txt"
@@ -96,7 +97,7 @@ def _precheck(args: list[str]) -> None:
     try:
         with warnings.catch_warnings(record=True) as shown:
             warnings.simplefilter("always", ConfigWarning)
-            resolve(api.compose(overrides))
+            resolve(api.compose(overrides), default_registry())
     except (ConfigError, HydraException, OmegaConfBaseException) as exc:
         if _full_errors():
             raise
@@ -111,7 +112,7 @@ def _precheck(args: list[str]) -> None:
 def main() -> None:
     """Entry point of ``biofilm-ib``: run the default scene, or what the overrides compose."""
     try:
-        api.register_plugin_configs()
+        api.register_plugin_configs(default_registry())
     except ConfigError as exc:
         print(f"biofilm-ib: plugin error: {exc}", file=sys.stderr)
         sys.exit(2)
@@ -122,8 +123,6 @@ def main() -> None:
 
 def list_plugins() -> None:
     """Entry point of ``biofilm-ib-plugins``: every family, its implementations and origin."""
-    from framework.registry import default_registry
-
     registry = default_registry()
     for family, names in registry.available().items():
         print(f"{family}:")

@@ -3,52 +3,52 @@
 Parameters reach the numerics as typed objects built here, at the edge; nothing deeper looks
 settings up by string.  Every problem raises a one-line ConfigError naming the setting, its value
 and what is allowed, before any work is done; settings that nothing will read give a
-ConfigWarning.
+ConfigWarning.  ``resolve`` is a composition of the named parts below: the core settings, the
+grid, the fluid, the lid, one choice per ``choice`` family, the bodies, the observers, and the
+warnings about unused settings.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import typing
 import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from framework.errors import ConfigError, ConfigWarning
+from framework.families import CHOICE, FAMILIES
 from framework.grid import BOX, CHANNEL, Grid
 from framework.lid import LidSchedule
-from framework.network import Body, NetworkParams, lattice_nodes
-from framework.protocols import FluidProperties
-from framework.registry import Registry, default_registry
+from framework.network import BuildContext, NetworkParams
+from framework.protocols import Body, FluidProperties
+from framework.registry import Registry
 from framework.schema import RunSchema, plugin_schema
 
-#: Network spacing limits, in kernel supports (4 h for peskin4, 3 h for peskin3).  Beyond one
-#: support the kernels of neighbouring lattice sites no longer overlap: the fluid between them
-#: feels no force and streams through the network (error).  Beyond half a support the gaps of
-#: the perturbed network exceed the kernel's reach in places (warning).  docs/validation.md.
-LEAK_SUPPORTS_ERROR = 1.0
-LEAK_SUPPORTS_WARNING = 0.5
+#: the families chosen once per run, each a top-level config group
+CHOSEN = tuple(name for name, f in FAMILIES.items() if f.placement == CHOICE)
+#: body kind when ``scene.bodies.NAME.kind`` is not given
+DEFAULT_BODY = "lattice"
 
 
 @dataclass(frozen=True)
 class PluginChoice:
-    """A chosen implementation and its typed keyword parameters."""
+    """A chosen implementation and its typed keyword settings."""
 
     name: str
     params: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
-class OutputSpec:
-    snapshot_interval: float = 0.0  # s of simulated time; 0 = no snapshots
-    metrics_interval: float = 0.0  # s; 0 = about 200 samples over the run
-    checkpoint_interval: float = 0.0  # s of simulated time; 0 = none on that schedule
-    checkpoint_wall_interval: float = 600.0  # s of wall-clock time; 0 = none
-    figure: bool = True
-    progress: bool = True
+class BodySpec:
+    """A body of the scene (its plugin, built and checked) and the spring law of its links."""
+
+    body: Body
+    spring: PluginChoice
 
 
 @dataclass(frozen=True)
@@ -61,21 +61,22 @@ class RunSpec:
     duration: float
     dt: float
     seed: int
-    network: NetworkParams | None
-    bodies: tuple[Body, ...]
+    bodies: tuple[BodySpec, ...]
     solver: PluginChoice
     kernel: PluginChoice
     spring: PluginChoice
     breakage: PluginChoice
-    output: OutputSpec
+    integrator: PluginChoice
+    observers: tuple[tuple[str, PluginChoice], ...]
     resume: bool = False
 
     @property
     def n_steps(self) -> int:
-        return max(1, int(round(self.duration / self.dt)))
+        """Steps of size ``dt`` to ``duration`` (the last may be shortened to land on it)."""
+        return max(1, math.ceil(self.duration / self.dt - 1e-9))
 
 
-# --- helpers ---------------------------------------------------------------------------------
+# --- typing ----------------------------------------------------------------------------------
 def _non_finite(node: Any, prefix: str = "") -> list[str]:
     """Dotted keys of every NaN or infinite number in a config container."""
     bad = []
@@ -113,16 +114,11 @@ def _typed(schema: Any, node: Any, where: str) -> DictConfig:
 
 def _allowed(schema: Any, full_key: str) -> list[str]:
     """Field names of the (nested) dataclass holding the last part of ``full_key``."""
-    import dataclasses
-    import typing
-
     node = schema
     for part in full_key.split(".")[:-1]:
         hints = typing.get_type_hints(node) if dataclasses.is_dataclass(node) else {}
         if part in hints:
             node = hints[part]
-        elif typing.get_origin(node) is dict:  # a mapping of named entries, e.g. bodies
-            node = typing.get_args(node)[1]
         args = [a for a in typing.get_args(node) if dataclasses.is_dataclass(a)]
         node = args[0] if args and not dataclasses.is_dataclass(node) else node
     return [f.name for f in dataclasses.fields(node)] if dataclasses.is_dataclass(node) else []
@@ -134,17 +130,47 @@ def _positive(name: str, value: float) -> float:
     return float(value)
 
 
-def _plugin(registry: Registry, family: str, node: Any, where: str,
-            name_key: str = "name") -> PluginChoice:
-    if node is None or not node.get(name_key):
-        raise ConfigError(f"{where}.{name_key}: missing; known {family} names: "
+def plugin_choice(registry: Registry, family: str, node: Any, where: str) -> PluginChoice:
+    """The implementation a config node selects, with its settings typed by its constructor."""
+    key = FAMILIES[family].name_key
+    if not node or not node.get(key):
+        raise ConfigError(f"{where}.{key}: missing; known {family} names: "
                           f"{', '.join(registry.available()[family])}")
-    name = str(node[name_key])
-    implementation = registry.get(family, name)
-    typed = _typed(plugin_schema(family, name, implementation, name_key), node, where)
+    name = str(node[key])
+    typed = _typed(plugin_schema(family, name, registry.get(family, name)), node, where)
     params = OmegaConf.to_container(typed, resolve=True)
-    params.pop(name_key)
+    params.pop(key)
     return PluginChoice(name=name, params=params)
+
+
+def build_plugin(registry: Registry, family: str, node: Any, where: str, context: Any) -> Any:
+    """A nested plugin (body, shape) built from its config node with ``context``; what its
+    constructor refuses becomes a ConfigError naming ``where``."""
+    choice = plugin_choice(registry, family, node, where)
+    try:
+        return registry.get(family, choice.name)(context, **choice.params)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+# --- the parts -------------------------------------------------------------------------------
+def _core(cfg: DictConfig) -> DictConfig:
+    raw = OmegaConf.to_container(cfg, resolve=True)
+    bad = _non_finite(raw)
+    if bad:
+        raise ConfigError(f"{bad[0]}: must be a finite number (no NaN or infinity)")
+    run = _typed(RunSchema, raw, "")
+    duration = _positive("duration", run.duration)
+    if _positive("dt", run.dt) > duration:
+        raise ConfigError(f"dt={run.dt}: must not exceed duration={duration}")
+    if run.seed < 0:
+        raise ConfigError(f"seed={run.seed}: must be a non-negative integer")
+    if run.scene.initial_flow not in ("rest", "couette"):
+        raise ConfigError(f"scene.initial_flow={run.scene.initial_flow!r}: allowed are 'rest', "
+                          f"'couette'")
+    return run
 
 
 def _grid(domain: DictConfig) -> Grid:
@@ -173,6 +199,12 @@ def _grid(domain: DictConfig) -> Grid:
     return Grid(kind=kind, cells=tuple(cells), h=spacings[0])
 
 
+def _fluid(fluid: DictConfig) -> FluidProperties:
+    return FluidProperties(rho=_positive("scene.fluid.rho", fluid.rho),
+                           nu=_positive("scene.fluid.nu", fluid.nu),
+                           advection=bool(fluid.advection))
+
+
 def _lid(lid: DictConfig) -> LidSchedule:
     times, values = lid["times"], lid["values"]  # DictConfig.values is also a method
     if lid.U is not None:
@@ -191,119 +223,93 @@ def _lid(lid: DictConfig) -> LidSchedule:
     return LidSchedule(times=tuple(times), values=tuple(values))
 
 
-def _check_body(name: str, body: Body, grid: Grid, network: NetworkParams,
-                kernel_support: int) -> None:
-    """Inside the domain, clear of the ceiling, and filled by at least one lattice node."""
-    lower, upper = (np.asarray(b, dtype=float) for b in body.shape.bounds())
-    where = f"scene.bodies.{name}.shape"
-    for d, (axis, length) in enumerate(zip(grid.axis_names, grid.lengths, strict=True)):
-        if grid.periodic[d]:
-            if upper[d] - lower[d] > length * (1 + 1e-9):
-                raise ConfigError(f"{where}: extends {upper[d] - lower[d]:.6g} m along {axis}, "
-                                  f"more than the periodic length {length:.6g} m")
-        else:
-            clearance = 0.5 * kernel_support * grid.h
-            if lower[d] < -1e-12 * length:
-                raise ConfigError(f"{where}: reaches {axis}={lower[d]:.6g} m, below the floor "
-                                  f"(allowed: {axis} >= 0)")
-            if upper[d] > length - clearance:
-                raise ConfigError(f"{where}: reaches {axis}={upper[d]:.6g} m; bodies must stay "
-                                  f"below {axis}={length - clearance:.6g} m, the kernel's "
-                                  f"half-width clear of the ceiling at {length:.6g} m")
-    nodes = lattice_nodes(network.lattice, lower, upper, network.d0)
-    if not np.any(body.shape.contains(nodes)):
-        raise ConfigError(f"{where}: holds no lattice node at scene.network.d0={network.d0:g} m;"
-                          f" make the shape larger or d0 smaller")
+def _scene_network(scene: DictConfig) -> NetworkParams | None:
+    net = scene.network
+    if net is None:
+        return None
+    params = NetworkParams(**OmegaConf.to_container(net, resolve=True))
+    check_network(params, "scene.network")
+    return params
+
+
+def check_network(params: NetworkParams, where: str) -> None:
+    """Positive spacing and cutoff, a non-negative perturbation, a known lattice."""
+    _positive(f"{where}.d0", params.d0)
+    _positive(f"{where}.cutoff", params.cutoff)
+    if params.perturbation < 0:
+        raise ConfigError(f"{where}.perturbation={params.perturbation}: must be >= 0")
+    if params.lattice != "hexagonal":
+        raise ConfigError(f"{where}.lattice={params.lattice!r}: allowed is 'hexagonal'")
+
+
+def _bodies(scene: DictConfig, grid: Grid, registry: Registry, spring: PluginChoice,
+            kernel: PluginChoice) -> tuple[BodySpec, ...]:
+    network = _scene_network(scene)
+    support = registry.get("kernel", kernel.name).support
+    specs = []
+    for name, node in (scene.bodies or {}).items():
+        where = f"scene.bodies.{name}"
+        node = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) \
+            else dict(node)
+        node.setdefault(FAMILIES["body"].name_key, DEFAULT_BODY)
+        own_spring = node.pop("spring", None)
+        context = BuildContext(dim=grid.dim, grid=grid, registry=registry, network=network,
+                               kernel=kernel.name, kernel_support=support, name=str(name),
+                               where=where)
+        body = build_plugin(registry, "body", node, where, context)
+        law = spring if own_spring is None else plugin_choice(registry, "spring", own_spring,
+                                                              f"{where}.spring")
+        specs.append(BodySpec(body=body, spring=law))
+    return tuple(specs)
+
+
+def _observers(registry: Registry, node: DictConfig) -> tuple[tuple[str, PluginChoice], ...]:
+    """Every observer in ``observers`` whose node is not ``false`` or ``null`` (off)."""
+    key = FAMILIES["observers"].name_key
+    chosen = []
+    for name, settings in (node or {}).items():
+        if settings is None or settings is False:
+            continue
+        settings = OmegaConf.to_container(settings, resolve=True) if isinstance(
+            settings, DictConfig) else dict(settings)
+        settings.setdefault(key, str(name))
+        chosen.append((str(name), plugin_choice(registry, "observers", settings,
+                                                f"observers.{name}")))
+    return tuple(chosen)
+
+
+def _warn_unused(run: DictConfig, choices: dict[str, PluginChoice], registry: Registry,
+                 grid: Grid, lid: LidSchedule, bodies: tuple) -> None:
+    """Settings that differ from their defaults but that nothing will read."""
+    unused = []
+    if not bodies:
+        if run.scene.network is not None:
+            unused.append(("scene.network", f"scene '{run.scene.name}' has no bodies"))
+        for family in ("spring", "kernel", "breakage"):
+            choice = choices[family]
+            defaults = OmegaConf.structured(plugin_schema(
+                family, choice.name, registry.get(family, choice.name)))
+            unused += [(f"{family}.{k}={v}", f"scene '{run.scene.name}' has no bodies")
+                       for k, v in choice.params.items() if k not in defaults or defaults[k] != v]
+    if grid.kind == BOX and lid.max_speed > 0:
+        unused.append(("scene.lid", "a periodic box has no ceiling"))
+    for key, why in unused:
+        warnings.warn(f"{key} is unused: {why}", ConfigWarning, stacklevel=3)
 
 
 # --- the entry point -------------------------------------------------------------------------
-def resolve(cfg: DictConfig, registry: Registry | None = None) -> RunSpec:
+def resolve(cfg: DictConfig, registry: Registry) -> RunSpec:
     """Typed, checked run parameters from a composed config."""
-    registry = registry or default_registry()
-    raw = OmegaConf.to_container(cfg, resolve=True)
-    bad = _non_finite(raw)
-    if bad:
-        raise ConfigError(f"{bad[0]}: must be a finite number (no NaN or infinity)")
-    run = _typed(RunSchema, raw, "")
-    scene = run.scene
-    duration = _positive("duration", run.duration)
-    dt = _positive("dt", run.dt)
-    if dt > duration:
-        raise ConfigError(f"dt={dt}: must not exceed duration={duration}")
-    if run.seed < 0:
-        raise ConfigError(f"seed={run.seed}: must be a non-negative integer")
-    grid = _grid(scene.domain)
-    fluid = FluidProperties(rho=_positive("scene.fluid.rho", scene.fluid.rho),
-                            nu=_positive("scene.fluid.nu", scene.fluid.nu),
-                            advection=bool(scene.fluid.advection))
-    lid = _lid(scene.lid)
-    if scene.initial_flow not in ("rest", "couette"):
-        raise ConfigError(f"scene.initial_flow={scene.initial_flow!r}: allowed are 'rest', "
-                          f"'couette'")
-    solver = _plugin(registry, "solver", run.solver, "solver")
-    kernel = _plugin(registry, "kernel", run.kernel, "kernel")
-    spring = _plugin(registry, "spring", run.spring, "spring")
-    breakage = _plugin(registry, "breakage", run.breakage, "breakage")
-    network = None
-    bodies = []
-    if scene.bodies:
-        net = scene.network
-        if net is None:
-            raise ConfigError("scene.network: missing; a scene with bodies needs d0, "
-                              "perturbation and cutoff")
-        network = NetworkParams(d0=_positive("scene.network.d0", net.d0),
-                                perturbation=float(net.perturbation),
-                                cutoff=_positive("scene.network.cutoff", net.cutoff),
-                                lattice=str(net.lattice))
-        if network.perturbation < 0:
-            raise ConfigError(f"scene.network.perturbation={network.perturbation}: must be "
-                              f">= 0")
-        if network.lattice != "hexagonal":
-            raise ConfigError(f"scene.network.lattice={network.lattice!r}: allowed is "
-                              f"'hexagonal'")
-        support = registry.get("kernel", kernel.name).support
-        ratio = network.d0 / grid.h
-        if ratio > LEAK_SUPPORTS_ERROR * support:
-            raise ConfigError(f"scene.network.d0={network.d0:g}: is {ratio:.3g} grid cells; "
-                              f"fluid leaks through networks sparser than the kernel support "
-                              f"of {kernel.name}, {LEAK_SUPPORTS_ERROR * support:g} h = "
-                              f"{LEAK_SUPPORTS_ERROR * support * grid.h:.4g} m")
-        if ratio > LEAK_SUPPORTS_WARNING * support:
-            warnings.warn(f"scene.network.d0={network.d0:g} is {ratio:.3g} grid cells: above "
-                          f"{LEAK_SUPPORTS_WARNING * support:g} h the perturbed network lets "
-                          f"some fluid through", ConfigWarning, stacklevel=2)
-        for name, body_cfg in scene.bodies.items():
-            shape_choice = _plugin(registry, "shape", body_cfg.shape,
-                                   f"scene.bodies.{name}.shape", name_key="kind")
-            try:
-                shape = registry.get("shape", shape_choice.name)(grid.dim, **shape_choice.params)
-            except (TypeError, ValueError) as exc:
-                raise ConfigError(f"scene.bodies.{name}.shape: {exc}") from None
-            body = Body(name=str(name), shape=shape, attached=bool(body_cfg.attached))
-            _check_body(str(name), body, grid, network, support)
-            bodies.append(body)
-    else:
-        # settings that differ from the implementation's defaults but that nothing will read
-        unused = ["scene.network"] if scene.network is not None else []
-        for group, choice in (("spring", spring), ("kernel", kernel), ("breakage", breakage)):
-            defaults = OmegaConf.structured(plugin_schema(
-                group, choice.name, registry.get(group, choice.name)))
-            unused += [f"{group}.{k}={v}" for k, v in choice.params.items()
-                       if k not in defaults or defaults[k] != v]
-        for key in unused:
-            warnings.warn(f"{key} is unused: scene '{scene.name}' has no bodies",
-                          ConfigWarning, stacklevel=2)
-    if grid.kind == BOX and lid.max_speed > 0:
-        warnings.warn("scene.lid is unused: a periodic box has no ceiling", ConfigWarning,
-                      stacklevel=2)
-    out = run.output
-    for key in ("snapshot_interval", "metrics_interval", "checkpoint_interval",
-                "checkpoint_wall_interval"):
-        if out[key] < 0:
-            raise ConfigError(f"output.{key}={out[key]}: must be >= 0 (0 switches it off)")
-    output = OutputSpec(**OmegaConf.to_container(out, resolve=True))
-    return RunSpec(scene=str(scene.name), grid=grid, fluid=fluid, lid=lid,
-                   initial_flow=str(scene.initial_flow), duration=duration, dt=dt,
-                   seed=int(run.seed), network=network, bodies=tuple(bodies), solver=solver,
-                   kernel=kernel, spring=spring, breakage=breakage, output=output,
-                   resume=bool(run.resume))
+    run = _core(cfg)
+    grid = _grid(run.scene.domain)
+    fluid = _fluid(run.scene.fluid)
+    lid = _lid(run.scene.lid)
+    choices = {family: plugin_choice(registry, family, run[family], family)
+               for family in CHOSEN}
+    bodies = _bodies(run.scene, grid, registry, choices["spring"], choices["kernel"])
+    observers = _observers(registry, run.observers)
+    _warn_unused(run, choices, registry, grid, lid, bodies)
+    return RunSpec(scene=str(run.scene.name), grid=grid, fluid=fluid, lid=lid,
+                   initial_flow=str(run.scene.initial_flow), duration=float(run.duration),
+                   dt=float(run.dt), seed=int(run.seed), bodies=bodies, observers=observers,
+                   resume=bool(run.resume), **choices)

@@ -12,22 +12,22 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
-from framework.grid import Grid  # noqa: E402
 from framework.metrics import centred_velocity  # noqa: E402
-from framework.network import Network, minimum_image  # noqa: E402
+from framework.network import minimum_image  # noqa: E402
 
 UM = 1e6  # plot lengths in micrometres
 
 
-def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network | None,
-                time: float, path: str | Path, title: str = "") -> Path:
+def flow_figure(sim, path: str | Path, title: str = "") -> Path:
     """Speed (colour), instantaneous streamlines and the network, in the x-z plane.
 
     In 3D the flow is shown in the plane of cell centres through the middle of the channel in
     y (the colour is the full speed there, the streamlines those of the in-plane velocity) and
-    the particles and links are projected onto it.
+    the particles and links are projected onto it.  ``sim`` is a
+    ``framework.simulation.Simulation``; its current state is drawn.
     """
-    centred = centred_velocity(grid, velocity)
+    grid, state, network = sim.grid, sim.state, sim.network
+    centred = centred_velocity(grid, state.velocity)
     u, w = centred[0], centred[-1]
     where = ""
     if grid.dim == 3:
@@ -47,8 +47,8 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
     if np.any(speed > 0):
         ax.streamplot(x, z, u, w, color="white", linewidth=0.5, density=1.2, arrowsize=0.6)
     if network is not None:
-        pts = network.points
-        alive = np.flatnonzero(network.alive)
+        pts = sim.points(state.positions)
+        alive = np.flatnonzero(state.links.alive)
         start = pts[network.link_i[alive]]
         vec = minimum_image(pts[network.link_j[alive]] - start, grid)
         start = start.copy()
@@ -57,10 +57,10 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
         # a projected 3D network has ~10 links per particle in front of each other: fainter
         alpha = 0.7 if grid.dim == 2 else 0.25
         ax.add_collection(LineCollection(segs, colors="0.75", linewidths=0.25, alpha=alpha))
-        p = network.positions
+        p = state.positions
         ax.scatter(np.mod(p[:, 0], grid.lengths[0]) * UM, p[:, -1] * UM, s=3.0, c="tab:red",
                    linewidths=0)
-        anchors = pts[network.n_particles:]
+        anchors = network.anchors
         if anchors.size:
             ax.scatter(anchors[:, 0] * UM, anchors[:, -1] * UM, s=6, marker="^", c="black")
     ax.set_xlim(0, lx)
@@ -68,7 +68,7 @@ def flow_figure(grid: Grid, velocity: tuple[np.ndarray, ...], network: Network |
     ax.set_aspect("equal")
     ax.set_xlabel("x (µm)")
     ax.set_ylabel("z (µm)")
-    ax.set_title(f"{title}  t = {time:.4g} s{where}".strip())
+    ax.set_title(f"{title}  t = {state.t:.4g} s{where}".strip())
     path = Path(path)
     fig.savefig(path)
     plt.close(fig)

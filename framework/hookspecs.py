@@ -4,6 +4,23 @@ A plugin module (built-in or third-party) implements any of these hooks with ``@
 returns a mapping ``{name: implementation}``.  Collecting the mappings from every plugin lets the
 registry list what is available and refuse duplicate names.  Third-party packages are found
 through the entry-point group ``biofilm_ib.plugins``.
+
+The family hooks are generated from the table in ``framework.families`` (one hook per family,
+named there), so that a family is declared once:
+
+=================================  ==================================================
+hook                               returns ``{name: class}`` of
+=================================  ==================================================
+``biofilm_ib_fluid_solvers``       fluid solvers
+``biofilm_ib_kernels``             delta kernels
+``biofilm_ib_spring_laws``         spring laws
+``biofilm_ib_breakage_rules``      breakage rules
+``biofilm_ib_integrators``         time integrators
+``biofilm_ib_observers``           observers
+``biofilm_ib_bodies``              body kinds
+``biofilm_ib_shapes``              shapes
+``biofilm_ib_config_nodes``        extra Hydra config nodes ``[(group, name, node)]``
+=================================  ==================================================
 """
 
 from __future__ import annotations
@@ -12,6 +29,8 @@ from typing import Any
 
 import pluggy
 
+from framework.families import FAMILIES
+
 PROJECT = "biofilm_ib"
 ENTRY_POINT_GROUP = "biofilm_ib.plugins"
 
@@ -19,41 +38,24 @@ hookspec = pluggy.HookspecMarker(PROJECT)
 hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
-# --- fluid solver ------------------------------------------------------------------------------
-@hookspec
-def biofilm_ib_fluid_solvers() -> dict[str, type]:
-    """Fluid solver classes, constructed as ``Solver(grid, fluid, dt, **params)``."""
+def _family_spec(hook: str, summary: str):
+    def spec() -> dict[str, Any]:
+        """Named implementations of one family."""
+
+    spec.__name__ = spec.__qualname__ = hook
+    spec.__doc__ = f"{summary[0].upper()}{summary[1:]}, as ``{{name: implementation}}``."
+    return hookspec(spec)
 
 
-# --- delta kernel ------------------------------------------------------------------------------
-@hookspec
-def biofilm_ib_kernels() -> dict[str, Any]:
-    """Kernel objects with ``support`` (points per direction) and ``phi(r)``."""
+for _family in FAMILIES.values():
+    globals()[_family.hook] = _family_spec(_family.hook, _family.summary)
 
 
-# --- spring law --------------------------------------------------------------------------------
-@hookspec
-def biofilm_ib_spring_laws() -> dict[str, type]:
-    """Spring-law classes, constructed as ``Law(dim, d0, **params)``."""
-
-
-# --- breakage rule -----------------------------------------------------------------------------
-@hookspec
-def biofilm_ib_breakage_rules() -> dict[str, type]:
-    """Breakage-rule classes, constructed as ``Rule(**params)``."""
-
-
-# --- shape -------------------------------------------------------------------------------------
-@hookspec
-def biofilm_ib_shapes() -> dict[str, type]:
-    """Shape classes, constructed as ``Shape(dim, **params)``."""
-
-
-# --- configuration -----------------------------------------------------------------------------
 @hookspec
 def biofilm_ib_config_nodes() -> list[tuple[str, str, Any]]:
-    """Hydra config nodes ``(group, name, node)`` a plugin ships without YAML files.
+    """Extra Hydra config nodes ``(group, name, node)`` a plugin ships without YAML files.
 
-    They are stored in Hydra's ConfigStore before composition, so ``spring=mylaw`` works for a
-    third-party law exactly as for a built-in one.
+    Every implementation of a ``choice`` or ``many`` family already gets a node with its
+    constructor's defaults; this hook adds variants (say an experiment).  They are stored in
+    Hydra's ConfigStore before composition.
     """

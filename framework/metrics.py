@@ -1,4 +1,4 @@
-"""Diagnostics of one state: detachment, energies, flow extremes, wall stresses.
+"""Diagnostics of one state: connectivity, energies, flow extremes, wall stresses.
 
 Extensive quantities are per unit depth in 2D (J/m, N/m).
 """
@@ -45,32 +45,20 @@ def wall_shear_stresses(grid: Grid, rho: float, nu: float, velocity: tuple[np.nd
     return floor, ceiling
 
 
-class Connectivity:
-    """Fragments and detached particles of the intact link graph, recomputed only on change."""
+def connectivity(network: Network, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pieces of the intact link graph: ``(labels, attached)``.
 
-    def __init__(self, network: Network):
-        self.network = network
-        self._alive_count = -1
-        self._result = (0, 0.0)
-
-    def __call__(self) -> tuple[int, float]:
-        """(number of fragments, fraction of particles with no path to an anchor)."""
-        net = self.network
-        alive_count = int(np.count_nonzero(net.alive))
-        if alive_count == self._alive_count:
-            return self._result
-        n = net.n_particles
-        i, j = net.link_i[net.alive], net.link_j[net.alive]
-        anchored = j >= n
-        internal = sp.coo_matrix((np.ones(np.count_nonzero(~anchored)),
-                                  (i[~anchored], j[~anchored])), shape=(n, n))
-        fragments, _ = connected_components(internal, directed=False)
-        # every anchor is the same node, the substratum, numbered n
-        with_floor = sp.coo_matrix((np.ones(i.size), (i, np.where(anchored, n, j))),
-                                   shape=(n + 1, n + 1))
-        _, labels = connected_components(with_floor, directed=False)
-        attached = np.count_nonzero(labels[:n] == labels[n])
-        detached = 1.0 - attached / n if n else 0.0
-        self._alive_count = alive_count
-        self._result = (int(fragments), float(detached))
-        return self._result
+    ``labels`` (n_particles,) numbers the connected components of the particle-particle links
+    (a fragment each); ``attached`` (n_particles,) marks the particles with a path of intact
+    links to an anchor on the floor (all anchors are one node, the substratum).
+    """
+    n = network.n_particles
+    i, j = network.link_i[alive], network.link_j[alive]
+    anchored = j >= n
+    internal = sp.coo_matrix((np.ones(np.count_nonzero(~anchored)),
+                              (i[~anchored], j[~anchored])), shape=(n, n))
+    _, labels = connected_components(internal, directed=False)
+    with_floor = sp.coo_matrix((np.ones(i.size), (i, np.where(anchored, n, j))),
+                               shape=(n + 1, n + 1))
+    _, floor_labels = connected_components(with_floor, directed=False)
+    return labels, floor_labels[:n] == floor_labels[n]

@@ -1,13 +1,19 @@
-"""The particle network: lattice fill of shapes, perturbation, links, anchors, link forces.
+"""The particle network: bodies' pieces joined into one network, lattice fill, anchors, links.
 
-A body's shape is filled with a hexagonal lattice of spacing ``d0`` (triangular in 2D, FCC in
-3D), each node is shifted by a uniform random perturbation of standard deviation
-``perturbation * d0`` per coordinate (Alpkvist & Klapper: 0.8), and every pair of particles of
-the same body closer than ``cutoff * d0`` is linked, with rest length equal to the initial
-distance (a stress-free start).  A body is the largest connected piece of its network: the few
-particles the perturbation cuts off from it (single ones, or a linked pair) are dropped.
-Attached bodies also get links to fixed anchor points on the floor, spaced ``d0`` under the
-body's footprint, by the same cutoff rule.
+Each body (a ``body`` plugin) materialises a ``BodyPiece``: its particles, its links with rest
+lengths, and, if attached to the floor, fixed anchor points and the links to them.  Building the
+network just joins the pieces (``Network.join``): particles of every body, then every anchor;
+particle-particle links of every body, then every anchor link.
+
+The lattice fill (``fill_lattice``, the ``lattice`` body and the calibration slabs): a shape is
+filled with a hexagonal lattice of spacing ``d0`` (triangular in 2D, FCC in 3D), each node is
+shifted by a uniform random perturbation of standard deviation ``perturbation * d0`` per
+coordinate (Alpkvist & Klapper: 0.8), and every pair of particles of the same body closer than
+``cutoff * d0`` is linked, with rest length equal to the initial distance (a stress-free start).
+A body is the largest connected piece of its network: the few particles the perturbation cuts
+off from it (single ones, or a linked pair) are dropped.  Attached bodies also get links to
+fixed anchor points on the floor, spaced ``d0`` under the body's footprint, by the same cutoff
+rule.
 
 Link vectors use the minimum-image convention along periodic directions, so a body may straddle
 the periodic seam.  Positions are kept unwrapped.
@@ -15,7 +21,9 @@ the periodic seam.  Positions are kept unwrapped.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -23,34 +31,76 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from framework.grid import CHANNEL, Grid
-from framework.protocols import Shape
+
+if TYPE_CHECKING:
+    from framework.protocols import Shape
+    from framework.registry import Registry
 
 
 @dataclass(frozen=True)
 class NetworkParams:
-    """Lattice spacing ``d0`` (m); ``perturbation`` and ``cutoff`` in units of ``d0``."""
+    """Settings of a body's network: lattice spacing ``d0`` (m); ``perturbation`` (standard
+    deviation of the uniform node shift) and link ``cutoff`` in units of ``d0``; the
+    ``lattice`` kind.  The defaults make the paper's counts (920 particles, 4651 links at
+    d0 = 5 um for its Figure 2 scene)."""
 
     d0: float
     perturbation: float = 0.8
-    cutoff: float = 1.7
+    cutoff: float = 1.8
     lattice: str = "hexagonal"
 
 
 @dataclass(frozen=True)
-class Body:
+class BodyPiece:
+    """What one body materialises (indices local to the body).
+
+    ``points`` (n, dim) particle positions; ``links`` (m, 2) particle pairs with ``rest`` (m,)
+    rest lengths; ``anchors`` (a, dim) fixed points; ``anchor_links`` (k, 2) pairs (particle,
+    anchor) with ``anchor_rest`` (k,).
+    """
+
+    points: np.ndarray
+    links: np.ndarray
+    rest: np.ndarray
+    anchors: np.ndarray
+    anchor_links: np.ndarray
+    anchor_rest: np.ndarray
+
+
+@dataclass(frozen=True)
+class BuildContext:
+    """What a body or shape plugin is constructed with: the dimension, the grid, the registry
+    (for the plugins it builds in turn), the scene-wide network settings (``None`` if the scene
+    gives none), the kernel's name and support (for clearances and leak limits), the body's
+    name and where its settings live in the config (for error messages)."""
+
+    dim: int
+    grid: Grid
+    registry: Registry
+    network: NetworkParams | None
+    kernel: str
+    kernel_support: int
     name: str
-    shape: Shape
-    attached: bool
+    where: str
+
+    def make(self, family: str, node: dict, where: str) -> Any:
+        """Build a nested plugin (a shape, say) from its config mapping, typed and checked;
+        errors name ``where``."""
+        from framework.config import build_plugin
+
+        return build_plugin(self.registry, family, node, where,
+                            dataclasses.replace(self, where=where))
 
 
 @dataclass
 class Network:
-    """Particles, fixed anchors and the link table.
+    """The static topology of the joined bodies.
 
-    ``points`` stacks the ``n_particles`` movable particles and then the fixed anchors; a link
-    ``(link_i[l], link_j[l])`` joins particle ``link_i`` to point ``link_j`` (an anchor when
-    ``link_j >= n_particles``).  ``rest`` may evolve (viscoelastic laws); ``initial_rest`` does
-    not.  ``alive`` marks intact links.
+    ``points`` stacks the ``n_particles`` movable particles (their positions at t = 0) and then
+    the fixed anchors; a link ``(link_i[l], link_j[l])`` joins particle ``link_i`` to point
+    ``link_j`` (an anchor when ``link_j >= n_particles``) and belongs to the body
+    ``link_body[l]``.  What evolves (positions, intact flags, rest lengths, law memory) lives in
+    ``framework.state.State``.
     """
 
     points: np.ndarray
@@ -59,16 +109,19 @@ class Network:
     body_names: list[str]
     link_i: np.ndarray
     link_j: np.ndarray
-    rest: np.ndarray
-    initial_rest: np.ndarray
-    alive: np.ndarray
+    link_body: np.ndarray
+    rest: np.ndarray  # rest lengths at t = 0
     d0: float
     attached_bodies: list[str] = field(default_factory=list)
 
     @property
     def positions(self) -> np.ndarray:
-        """Movable particle positions (a view), shape (n_particles, dim)."""
+        """The particles' points (a view): their positions at t = 0 in a built network."""
         return self.points[: self.n_particles]
+
+    @property
+    def anchors(self) -> np.ndarray:
+        return self.points[self.n_particles:]
 
     @property
     def anchor_links(self) -> np.ndarray:
@@ -76,22 +129,47 @@ class Network:
 
     @property
     def n_links(self) -> int:
+        """Particle-particle links (anchor links not counted)."""
         return int(np.count_nonzero(~self.anchor_links))
 
     @property
     def n_anchor_links(self) -> int:
         return int(np.count_nonzero(self.anchor_links))
 
+    @property
+    def n_all_links(self) -> int:
+        """Every link, anchor links included: the length of the link table."""
+        return int(self.link_i.size)
 
-def make_shape(spec: dict, dim: int) -> Shape:
-    """Build a shape from its config ``{kind: name, ...params}`` through the registry."""
-    from framework.registry import get
-
-    spec = dict(spec)
-    kind = spec.pop("kind", None)
-    if kind is None:
-        raise ValueError("a shape needs 'kind' (e.g. rectangle, disk, union)")
-    return get("shape", kind)(dim, **spec)
+    @classmethod
+    def join(cls, names: list[str], pieces: list[BodyPiece], attached: list[bool],
+             d0: float) -> Network:
+        """One network from the pieces of the bodies, in order."""
+        counts = [p.points.shape[0] for p in pieces]
+        offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+        n_particles = int(sum(counts))
+        anchor_counts = [p.anchors.shape[0] for p in pieces]
+        anchor_offsets = n_particles + np.concatenate([[0], np.cumsum(anchor_counts)[:-1]])
+        dim = pieces[0].points.shape[1]
+        points = np.vstack([p.points for p in pieces] + [p.anchors.reshape(-1, dim)
+                                                          for p in pieces])
+        li = [p.links[:, 0] + o for p, o in zip(pieces, offsets, strict=True)]
+        lj = [p.links[:, 1] + o for p, o in zip(pieces, offsets, strict=True)]
+        lb = [np.full(p.links.shape[0], b) for b, p in enumerate(pieces)]
+        rest = [p.rest for p in pieces]
+        for b, (p, o, a) in enumerate(zip(pieces, offsets, anchor_offsets, strict=True)):
+            li.append(p.anchor_links[:, 0] + o)
+            lj.append(p.anchor_links[:, 1] + a)
+            lb.append(np.full(p.anchor_links.shape[0], b))
+            rest.append(p.anchor_rest)
+        return cls(points=points, n_particles=n_particles,
+                   body=np.concatenate([np.full(c, b) for b, c in enumerate(counts)]),
+                   body_names=list(names),
+                   link_i=np.concatenate(li).astype(np.int64),
+                   link_j=np.concatenate(lj).astype(np.int64),
+                   link_body=np.concatenate(lb).astype(np.int64),
+                   rest=np.concatenate(rest).astype(float), d0=d0,
+                   attached_bodies=[n for n, a in zip(names, attached, strict=True) if a])
 
 
 def lattice_nodes(lattice: str, lower: np.ndarray, upper: np.ndarray, d0: float) -> np.ndarray:
@@ -142,17 +220,23 @@ def _trees(point_sets: list[np.ndarray], radius: float, grid: Grid) -> list[cKDT
     return trees
 
 
-def _pairs_within(points: np.ndarray, radius: float, grid: Grid) -> np.ndarray:
+def pairs_within(points: np.ndarray, radius: float, grid: Grid) -> np.ndarray:
     """All pairs (i < j) closer than ``radius`` (minimum image), as an (n, 2) array."""
     (tree,) = _trees([points], radius, grid)
     return tree.query_pairs(radius, output_type="ndarray")
 
 
-def _cross_pairs(a: np.ndarray, b: np.ndarray, radius: float, grid: Grid) -> np.ndarray:
+def cross_pairs(a: np.ndarray, b: np.ndarray, radius: float, grid: Grid) -> np.ndarray:
     """All pairs (i in a, j in b) closer than ``radius`` (minimum image), as an (n, 2) array."""
     tree_a, tree_b = _trees([a, b], radius, grid)
     found = tree_a.sparse_distance_matrix(tree_b, radius, output_type="ndarray")
     return np.column_stack([found["i"], found["j"]]).astype(np.int64)
+
+
+def distances(a: np.ndarray, b: np.ndarray, grid: Grid) -> np.ndarray:
+    """Minimum-image distances between matching rows of ``a`` and ``b``."""
+    vec = minimum_image(b - a, grid)
+    return np.sqrt(np.sum(vec * vec, axis=1))
 
 
 def _perturb(nodes: np.ndarray, params: NetworkParams, grid: Grid,
@@ -166,78 +250,100 @@ def _perturb(nodes: np.ndarray, params: NetworkParams, grid: Grid,
     return x
 
 
-def build_network(bodies: list[Body], params: NetworkParams, grid: Grid,
-                  rng: np.random.Generator) -> Network:
-    """Materialise bodies into particles, links and anchors (see the module docstring)."""
-    d0, cutoff = params.d0, params.cutoff * params.d0
-    particles, body_ids, links = [], [], []
-    anchor_pts, anchor_links = [], []
-    offset = 0
-    for b, body in enumerate(bodies):
-        lower, upper = body.shape.bounds()
-        nodes = lattice_nodes(params.lattice, lower, upper, d0)
-        nodes = nodes[body.shape.contains(nodes)]
-        if nodes.shape[0] == 0:
-            raise ValueError(f"body '{body.name}' yields no particles at d0 = {d0:g} m; make "
-                             f"the shape larger than d0 or d0 smaller")
-        x = _perturb(nodes, params, grid, rng)
-        pairs = _pairs_within(x, cutoff, grid)
-        graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
-                              shape=(len(x), len(x)))
-        _, labels = connected_components(graph, directed=False)
-        keep = labels == np.argmax(np.bincount(labels))
-        if not keep.all():  # pieces the perturbation cut off are no part of the body
-            new_index = np.cumsum(keep) - 1
-            x = x[keep]
-            pairs = pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]]
-            pairs = new_index[pairs]
-        links.append(pairs + offset)
-        if body.attached:
-            near_floor = x[:, -1] < cutoff
-            if not near_floor.any():
-                raise ValueError(f"body '{body.name}' is attached but has no particle within "
-                                 f"the cutoff {cutoff:g} m of the floor")
-            foot_lo = x[near_floor, :-1].min(axis=0)
-            foot_hi = x[near_floor, :-1].max(axis=0)
-            axes = [np.arange(np.floor(lo / d0), np.ceil(hi / d0) + 1) * d0 + 0.5 * d0
-                    for lo, hi in zip(foot_lo, foot_hi, strict=True)]
-            floor_pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, grid.dim - 1)
-            for d in range(grid.dim - 1):  # a footprint spanning a period: one anchor per site
-                floor_pts[:, d] = np.mod(floor_pts[:, d], grid.lengths[d])
-            floor_pts = np.unique(np.round(floor_pts / d0, 9), axis=0) * d0
-            anchors = np.column_stack([floor_pts, np.zeros(len(floor_pts))])
-            pa = _cross_pairs(x, anchors, cutoff, grid)
-            anchor_links.append((pa[:, 0] + offset, pa[:, 1] + sum(len(a) for a in anchor_pts)))
-            anchor_pts.append(anchors)
-        particles.append(x)
-        body_ids.append(np.full(x.shape[0], b))
-        offset += x.shape[0]
-    n_particles = offset
-    points = np.vstack(particles + anchor_pts) if anchor_pts else np.vstack(particles)
-    pp = np.vstack(links) if links else np.zeros((0, 2), dtype=np.int64)
-    li, lj = [pp[:, 0]], [pp[:, 1]]
-    for pi, ai in anchor_links:
-        li.append(pi)
-        lj.append(ai + n_particles)
-    link_i = np.concatenate(li).astype(np.int64)
-    link_j = np.concatenate(lj).astype(np.int64)
-    vec = minimum_image(points[link_j] - points[link_i], grid)
-    rest = np.sqrt(np.sum(vec * vec, axis=1))
-    return Network(points=points, n_particles=n_particles, body=np.concatenate(body_ids),
-                   body_names=[b.name for b in bodies], link_i=link_i, link_j=link_j,
-                   rest=rest, initial_rest=rest.copy(), alive=np.ones(rest.size, dtype=bool),
-                   d0=d0, attached_bodies=[b.name for b in bodies if b.attached])
-
-
-def link_geometry(network: Network, grid: Grid, links: np.ndarray | slice = slice(None)
+def floor_anchors(x: np.ndarray, params: NetworkParams, grid: Grid, name: str
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Minimum-image link vectors from ``i`` to ``j`` and their lengths, for ``links``."""
-    pts = network.points
-    vec = minimum_image(pts[network.link_j[links]] - pts[network.link_i[links]], grid)
+    """Anchor points on the floor under a body's footprint and the anchor links.
+
+    Anchors sit ``d0`` apart at half-integer multiples of ``d0``, wrapped into the period (a
+    footprint spanning it gets one anchor per site); a particle is linked to every anchor within
+    the cutoff.  Returns the anchors (a, dim) and the pairs (particle, anchor).
+    """
+    d0, cutoff = params.d0, params.cutoff * params.d0
+    near_floor = x[:, -1] < cutoff
+    if not near_floor.any():
+        raise ValueError(f"body '{name}' is attached but has no particle within the cutoff "
+                         f"{cutoff:g} m of the floor")
+    foot_lo = x[near_floor, :-1].min(axis=0)
+    foot_hi = x[near_floor, :-1].max(axis=0)
+    axes = [np.arange(np.floor(lo / d0), np.ceil(hi / d0) + 1) * d0 + 0.5 * d0
+            for lo, hi in zip(foot_lo, foot_hi, strict=True)]
+    floor_pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, grid.dim - 1)
+    for d in range(grid.dim - 1):
+        floor_pts[:, d] = np.mod(floor_pts[:, d], grid.lengths[d])
+    floor_pts = np.unique(np.round(floor_pts / d0, 9), axis=0) * d0
+    anchors = np.column_stack([floor_pts, np.zeros(len(floor_pts))])
+    return anchors, cross_pairs(x, anchors, cutoff, grid)
+
+
+def fill_lattice(shape: Shape, params: NetworkParams, grid: Grid, rng: np.random.Generator,
+                 attached: bool, name: str) -> BodyPiece:
+    """A shape filled with the perturbed lattice, linked within the cutoff (module docstring)."""
+    d0, cutoff = params.d0, params.cutoff * params.d0
+    lower, upper = shape.bounds()
+    nodes = lattice_nodes(params.lattice, np.asarray(lower, float), np.asarray(upper, float), d0)
+    nodes = nodes[shape.contains(nodes)]
+    if nodes.shape[0] == 0:
+        raise ValueError(f"body '{name}' yields no particles at d0 = {d0:g} m; make the shape "
+                         f"larger than d0 or d0 smaller")
+    x = _perturb(nodes, params, grid, rng)
+    pairs = pairs_within(x, cutoff, grid)
+    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                          shape=(len(x), len(x)))
+    _, labels = connected_components(graph, directed=False)
+    keep = labels == np.argmax(np.bincount(labels))
+    if not keep.all():  # pieces the perturbation cut off are no part of the body
+        new_index = np.cumsum(keep) - 1
+        x = x[keep]
+        pairs = new_index[pairs[keep[pairs[:, 0]] & keep[pairs[:, 1]]]]
+    if attached:
+        anchors, anchor_links = floor_anchors(x, params, grid, name)
+    else:
+        anchors, anchor_links = np.zeros((0, grid.dim)), np.zeros((0, 2), dtype=np.int64)
+    return BodyPiece(points=x, links=pairs, rest=distances(x[pairs[:, 0]], x[pairs[:, 1]], grid),
+                     anchors=anchors, anchor_links=anchor_links,
+                     anchor_rest=distances(x[anchor_links[:, 0]], anchors[anchor_links[:, 1]],
+                                           grid))
+
+
+@dataclass(frozen=True)
+class LatticeBody:
+    """A shape to fill with the lattice, outside a scene (calibration slabs, tests, studies)."""
+
+    name: str
+    shape: Shape
+    attached: bool
+
+
+def build_network(bodies: list[LatticeBody], params: NetworkParams, grid: Grid,
+                  rng: np.random.Generator) -> Network:
+    """The network of lattice-filled shapes, joined in order: what a scene of ``lattice``
+    bodies with the same network settings materialises."""
+    pieces = [fill_lattice(b.shape, params, grid, rng, b.attached, b.name) for b in bodies]
+    return Network.join([b.name for b in bodies], pieces, [b.attached for b in bodies],
+                        params.d0)
+
+
+def make_shape(spec: dict, grid: Grid, registry: Registry) -> Shape:
+    """A shape plugin built from its config mapping ``{kind: name, ...settings}``, outside a
+    scene."""
+    context = BuildContext(dim=grid.dim, grid=grid, registry=registry, network=None,
+                           kernel="", kernel_support=0, name="shape", where="shape")
+    plain = {k: np.asarray(v).tolist() if isinstance(v, (np.ndarray, np.generic, list, tuple))
+             else v for k, v in spec.items()}  # numbers as Python numbers, for the typing
+    return context.make("shape", plain, "shape")
+
+
+def link_geometry(points: np.ndarray, network: Network, grid: Grid,
+                  links: np.ndarray | slice = slice(None)) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum-image link vectors from ``i`` to ``j`` and their lengths, for ``links``.
+
+    ``points`` holds every point (particles, then anchors), shape (n_points, dim).
+    """
+    vec = minimum_image(points[network.link_j[links]] - points[network.link_i[links]], grid)
     return vec, np.sqrt(np.sum(vec * vec, axis=1))
 
 
-def link_forces(network: Network, grid: Grid, links: np.ndarray, vec: np.ndarray,
+def link_forces(points: np.ndarray, network: Network, links: np.ndarray, vec: np.ndarray,
                 length: np.ndarray, tension: np.ndarray) -> np.ndarray:
     """Force on every point (n_points, dim) from link tensions (eq. 7, with its erratum).
 
@@ -247,7 +353,7 @@ def link_forces(network: Network, grid: Grid, links: np.ndarray, vec: np.ndarray
     """
     safe = np.where(length > 1e-9 * network.d0, length, np.inf)
     f = vec * (tension / safe)[:, None]
-    n_points, dim = network.points.shape
+    n_points, dim = points.shape
     out = np.empty((n_points, dim))
     i, j = network.link_i[links], network.link_j[links]
     for d in range(dim):

@@ -127,3 +127,67 @@ def explicit_increment(grid: Grid, velocity: tuple[np.ndarray, ...],
         for s, u in zip(out, velocity, strict=True):
             s += u
     return out
+
+
+def laplacian(grid: Grid, u: np.ndarray, c: int, lid_velocity: float = 0.0) -> np.ndarray:
+    """The MAC Laplacian of velocity component ``c``, (m/s) / m^2.
+
+    Periodic directions by ``np.roll``.  In a channel, a tangential component (cell-centred in
+    ``z``) takes the no-slip ghost values ``-u`` below the floor and ``2 U - u`` above the
+    ceiling (``U = lid_velocity`` for ``u``, 0 for ``v``); the wall-normal ``w`` is given on
+    every z-face and its wall rows, held at 0, are returned as 0.  These are the operators the
+    solvers' implicit viscous solves invert.
+    """
+    h2 = grid.h * grid.h
+    out = np.zeros_like(u)
+    wall = grid.dim - 1 if grid.kind == CHANNEL else None
+    for d in range(grid.dim):
+        ax = grid.axis(d)
+        if d != wall:
+            out += np.roll(u, 1, axis=ax) + np.roll(u, -1, axis=ax) - 2.0 * u
+        elif c == wall:  # w on faces: interior rows only
+            out[1:-1] += u[:-2] + u[2:] - 2.0 * u[1:-1]
+        else:
+            out[1:-1] += u[:-2] + u[2:] - 2.0 * u[1:-1]
+            out[0] += u[1] - 3.0 * u[0]
+            out[-1] += u[-2] - 3.0 * u[-1]
+            if c == 0 and lid_velocity != 0.0:
+                out[-1] += 2.0 * lid_velocity
+    if wall is not None and c == wall:
+        out[0] = out[-1] = 0.0
+    return out / h2
+
+
+def centred_increment(grid: Grid, velocity: tuple[np.ndarray, ...],
+                      force: tuple[np.ndarray, ...] | None, rho: float, dt: float,
+                      with_advection: bool, memory: dict[str, np.ndarray]) -> list[np.ndarray]:
+    """The explicit part of a time-centred step, per component (m/s):
+
+        dt (f / rho - N^{n+1/2} - grad p^{n-1/2} / rho),   N^{n+1/2} = 3/2 N(u^n) - 1/2 N(u^{n-1}),
+
+    with ``f`` the force density at ``t + dt/2`` (N/m^3), ``N(u) = div(u u)`` (Adams-Bashforth 2;
+    the first step, with no ``N(u^{n-1})`` yet, takes ``N(u^n)``) and ``p^{n-1/2}`` the pressure
+    (Pa) of the previous step (zero at first).  ``memory`` holds ``pressure`` and
+    ``advection_C`` (``N`` of component ``C`` at the previous step); this call stores
+    ``N(u^n)`` there for the next one.  The caller adds ``rho phi / dt`` to the pressure after
+    its projection (``update_pressure``): an incremental pressure-correction scheme.
+    """
+    pressure = memory.setdefault("pressure", np.zeros(grid.centre_shape))
+    out = []
+    current = advection(grid, velocity) if with_advection else None
+    for c in range(grid.dim):
+        s = -(dt / rho) * gradient_component(grid, pressure, c)
+        if force is not None:
+            s += (dt / rho) * force[c]
+        if current is not None:
+            previous = memory.get(f"advection_{c}", current[c])
+            s -= dt * (1.5 * current[c] - 0.5 * previous)
+            memory[f"advection_{c}"] = current[c]
+        out.append(s)
+    return out
+
+
+def update_pressure(memory: dict[str, np.ndarray], phi: np.ndarray, rho: float,
+                    dt: float) -> None:
+    """``p^{n+1/2} = p^{n-1/2} + rho phi / dt`` after the projection removed ``grad phi``."""
+    memory["pressure"] = memory["pressure"] + (rho / dt) * phi

@@ -1,22 +1,41 @@
 """The contracts each plugin family fulfils.  The core relies on these and nothing else.
 
 Units: SI throughout.  In 2D every extensive quantity is per metre of (suppressed) depth ``y``:
-a link tension is in N/m, an energy in J/m.
+a link tension is in N/m, an energy in J/m.  ``framework.families`` says how each family is
+constructed (the context arguments before the user's settings) and where its settings live.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from framework.grid import Grid
+if TYPE_CHECKING:  # only for annotations: the core modules import this one
+    from framework.network import BodyPiece
+    from framework.simulation import Simulation, StepReport
+
+
+@dataclass(frozen=True)
+class FluidProperties:
+    """Fluid parameters; the defaults are water at 20 C (the paper's).
+
+    rho : density (kg/m^3); nu : kinematic viscosity (m^2/s);
+    advection : whether the explicit advection term is included (off where Re << 1).
+    """
+
+    rho: float = 998.3
+    nu: float = 1.004e-6
+    advection: bool = True
 
 
 @runtime_checkable
 class Kernel(Protocol):
-    """A 1D regularised delta function, ``delta_h(x) = phi(x / h) / h`` per direction."""
+    """A 1D regularised delta function, ``delta_h(x) = phi(x / h) / h`` per direction.
+
+    Constructed as ``Kernel(**settings)``.
+    """
 
     name: str
     support: int  # grid points per direction covered by the kernel
@@ -31,30 +50,26 @@ class Kernel(Protocol):
     #   last axis.  tests/test_kernels.py holds it equal to phi.
 
 
-@dataclass(frozen=True)
-class FluidProperties:
-    """Fluid and channel-drive parameters.
-
-    rho : density (kg/m^3); nu : kinematic viscosity (m^2/s);
-    advection : whether the explicit advection term is included (off where Re << 1).
-    """
-
-    rho: float
-    nu: float
-    advection: bool = True
-
-
 class FluidSolver(Protocol):
-    """Advances the MAC velocity by one step of size ``dt`` (fixed at construction).
+    """Advances the MAC velocity by one step.  Constructed as ``Solver(grid, fluid, **settings)``.
 
-    A solver class is constructed as ``Solver(grid, fluid, dt, **params)`` and may factorise
-    whatever it needs once there.
+    ``dt`` is given per call; whatever a solver factorises for a step size it caches per ``dt``.
+    The velocity is a tuple of MAC components (m/s), the force density a tuple of MAC fields
+    (N/m^3, ``None`` for none), the lid velocity the ceiling's speed at ``t + dt`` (m/s; ignored
+    in a box).
     """
 
     def step(self, velocity: tuple[np.ndarray, ...], force: tuple[np.ndarray, ...] | None,
-             lid_velocity: float) -> tuple[np.ndarray, ...]:
-        """Velocity at ``t + dt`` (m/s) from the velocity at ``t``, the force density (N/m^3,
-        ``None`` for none) and the ceiling velocity at ``t + dt`` (ignored in a box)."""
+             lid_velocity: float, dt: float) -> tuple[np.ndarray, ...]:
+        """First order in time: the paper's scheme (explicit advection of ``velocity``)."""
+        ...
+
+    def centred_step(self, velocity: tuple[np.ndarray, ...],
+                     force: tuple[np.ndarray, ...] | None, lid_velocity: float, dt: float,
+                     memory: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """Second order in time with ``force`` taken at ``t + dt/2``: time-centred viscosity,
+        advection extrapolated to ``t + dt/2``, incremental pressure.  ``memory`` is the
+        solver's evolving state (``State.solver``), updated in place; it starts empty."""
         ...
 
     def divergence(self, velocity: tuple[np.ndarray, ...]) -> np.ndarray:
@@ -63,28 +78,30 @@ class FluidSolver(Protocol):
 
 
 class SpringLaw(Protocol):
-    """Link tension as a function of link length.
+    """Link tension as a function of link length.  Constructed as ``Law(dim, network,
+    **settings)``, ``network`` the ``NetworkParams`` of the body whose links it governs.
 
-    Constructed as ``Law(dim, d0, **params)``.  ``tension`` is positive when the link pulls its
-    ends together, in N (3D) or N/m (2D).  ``needs_rate`` tells the loop whether to pass the
-    link stretching rate ``dl/dt``; ``relaxes`` whether ``advance_rest`` changes rest lengths.
+    ``tension`` is positive when the link pulls its ends together, in N (3D) or N/m (2D); it is
+    pure.  A law with per-link state declares it with ``initial_memory(length, rest) -> {name:
+    array}``; the loop then carries those arrays (checkpoints included) without knowing their
+    names, passes them to ``tension`` as ``memory`` with ``elapsed``, the time since they were
+    committed, and once per step, at the step's final positions, calls ``commit(length, rest,
+    memory, dt) -> (rest, memory)`` for the new rest lengths and memory.  A law without
+    ``initial_memory`` is called as ``tension(length, rest)`` and never committed.
     """
 
-    needs_rate: bool
-    relaxes: bool
-
     def tension(self, length: np.ndarray, rest: np.ndarray,
-                rate: np.ndarray | None = None) -> np.ndarray: ...
+                memory: dict[str, np.ndarray] | None = None,
+                elapsed: float = 0.0) -> np.ndarray: ...
 
     def energy(self, length: np.ndarray, rest: np.ndarray) -> np.ndarray:
         """Stored elastic energy per link (J, or J/m in 2D)."""
         ...
 
-    def advance_rest(self, length: np.ndarray, rest: np.ndarray, dt: float) -> np.ndarray: ...
-
 
 class BreakageRule(Protocol):
-    """Decides which intact links break.  Constructed as ``Rule(**params)``.
+    """Decides which intact links break.  Constructed as ``Rule(law, network, **settings)``
+    with the spring law and ``NetworkParams`` of the links it judges.
 
     ``breaks_links`` is False for a rule that never breaks anything; the loop then skips it.
     """
@@ -97,8 +114,49 @@ class BreakageRule(Protocol):
         ...
 
 
+class Integrator(Protocol):
+    """Orders the phases of one step (``framework.simulation``).  Constructed as
+    ``Integrator(**settings)``; ``order`` is its formal order in time."""
+
+    order: int
+
+    def step(self, sim: Simulation, dt: float) -> StepReport:
+        """Advance ``sim.state`` by ``dt`` through the simulation's phases."""
+        ...
+
+
+class Observer(Protocol):
+    """Watches a run.  Constructed as ``Observer(run, **settings)`` with the ``RunContext``.
+
+    The base class ``framework.observers.Observer`` gives every method a default that does
+    nothing; ``schedule`` says when ``observe`` is called.  See that module for the lifecycle.
+    """
+
+    name: str
+
+    def observe(self, sim: Simulation) -> None: ...
+
+
+class Body(Protocol):
+    """A body of the scene.  Constructed as ``Body(context, **settings)`` with a
+    ``framework.network.BuildContext`` (dimension, grid, registry, scene network settings).
+
+    ``network`` is the ``NetworkParams`` its links' spring law is calibrated with; ``attached``
+    whether it is anchored to the floor.
+    """
+
+    name: str
+    attached: bool
+    network: Any
+
+    def materialise(self, rng: np.random.Generator) -> BodyPiece:
+        """Its particles, links (with rest lengths), anchors and anchor links."""
+        ...
+
+
 class Shape(Protocol):
-    """A region of space that a body fills.  Constructed as ``ShapeClass(dim, **params)``."""
+    """A region of space that a lattice body fills.  Constructed as ``Shape(context,
+    **settings)`` with a ``framework.network.BuildContext``."""
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Boolean mask, points of shape (n, dim) ordered like particle coordinates."""
@@ -109,5 +167,5 @@ class Shape(Protocol):
         ...
 
 
-__all__ = ["BreakageRule", "FluidProperties", "FluidSolver", "Grid", "Kernel", "Shape",
-           "SpringLaw"]
+__all__ = ["Body", "BreakageRule", "FluidProperties", "FluidSolver", "Integrator", "Kernel",
+           "Observer", "Shape", "SpringLaw"]

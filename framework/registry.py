@@ -2,7 +2,11 @@
 
 Built-ins are the modules of the ``plugins`` package, discovered by walking it (no list of names
 is kept anywhere); third-party modules arrive through the entry-point group
-``biofilm_ib.plugins``.  Both register with the same pluggy hooks.
+``biofilm_ib.plugins``.  Both register with the same pluggy hooks, one per family of
+``framework.families``.
+
+Library code takes a ``Registry`` argument; only the entry points (the command line and
+``framework.compose`` / ``framework.run`` when given none) use ``default_registry()``.
 """
 
 from __future__ import annotations
@@ -16,15 +20,7 @@ import pluggy
 
 from framework import hookspecs
 from framework.errors import ConfigError
-
-#: family name (the Hydra config group) -> hook that collects its implementations
-FAMILY_HOOKS = {
-    "solver": "biofilm_ib_fluid_solvers",
-    "kernel": "biofilm_ib_kernels",
-    "spring": "biofilm_ib_spring_laws",
-    "breakage": "biofilm_ib_breakage_rules",
-    "shape": "biofilm_ib_shapes",
-}
+from framework.families import FAMILIES
 
 
 def _builtin_modules() -> list[Any]:
@@ -42,23 +38,25 @@ class Registry:
         self.manager = manager
         self._families: dict[str, dict[str, Any]] = {}
         self._origin: dict[tuple[str, str], str] = {}
-        for family, hook_name in FAMILY_HOOKS.items():
+        for name, fam in FAMILIES.items():
             table: dict[str, Any] = {}
-            hook = getattr(manager.hook, hook_name)
+            hook = getattr(manager.hook, fam.hook)
             for impl in hook.get_hookimpls():
-                for name, obj in (impl.function() or {}).items():
-                    if name in table:
+                for key, obj in (impl.function() or {}).items():
+                    if key in table:
                         raise ConfigError(
-                            f"{family} plugin name '{name}' is registered twice, by "
-                            f"{self._origin[(family, name)]} and {impl.plugin_name}")
-                    table[name] = obj
-                    self._origin[(family, name)] = impl.plugin_name
-            self._families[family] = table
+                            f"{name} plugin name '{key}' is registered twice, by "
+                            f"{self._origin[(name, key)]} and {impl.plugin_name}")
+                    table[key] = obj
+                    self._origin[(name, key)] = impl.plugin_name
+            self._families[name] = table
 
     def available(self) -> dict[str, list[str]]:
+        """Family -> sorted implementation names."""
         return {family: sorted(table) for family, table in self._families.items()}
 
     def get(self, family: str, name: str) -> Any:
+        """The implementation registered as ``name``; a ConfigError lists the known ones."""
         if family not in self._families:
             raise ConfigError(f"unknown plugin family '{family}'; known families: "
                               f"{', '.join(self._families)}")
@@ -73,6 +71,7 @@ class Registry:
         return self._origin[(family, name)]
 
     def config_nodes(self) -> list[tuple[str, str, Any]]:
+        """Extra config nodes the plugins ship (``biofilm_ib_config_nodes``)."""
         nodes: list[tuple[str, str, Any]] = []
         for result in self.manager.hook.biofilm_ib_config_nodes():
             nodes.extend(result or [])
@@ -101,6 +100,7 @@ def make_manager(extra_plugins: tuple[Any, ...] = (), entry_points: bool = True
 
 @functools.cache
 def default_registry() -> Registry:
+    """The built-ins and every installed third-party plugin (built once per process)."""
     return Registry(make_manager())
 
 

@@ -1,9 +1,14 @@
-"""Typed structured configs (Hydra/OmegaConf dataclasses) for everything the core reads.
+"""Typed structured configs (OmegaConf dataclasses) for everything the core reads.
 
 A composed config is merged onto ``RunSchema`` before anything runs: an unknown key or a value
-of the wrong type fails there, naming the key.  Plugin groups (solver, kernel, spring,
-breakage, and each body's shape) are typed by the implementation's own constructor signature
-(``plugin_schema``), so a plugin declares its parameters exactly once, in code.
+of the wrong type fails there, naming the key.  Plugin settings are typed by the
+implementation's own constructor signature (``plugin_schema``): a plugin declares its settings
+exactly once, in code, and the Hydra config node of every ``choice`` or ``many`` plugin is
+generated from the same signature (``plugin_defaults``).
+
+Defaults are declared once: the fluid and network defaults are those of ``FluidProperties`` and
+``NetworkParams``; the top-level ``seed`` and ``resume`` in ``configs/config.yaml``; ``duration``
+and ``dt`` in each scene.
 """
 
 from __future__ import annotations
@@ -15,17 +20,24 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, Optional  # noqa: UP035 - OmegaConf needs typing generics
 
-from omegaconf import MISSING
+from omegaconf import MISSING, OmegaConf
+
+from framework.families import FAMILIES
+from framework.network import NetworkParams
+from framework.protocols import FluidProperties
 
 
-@dataclass
-class OutputSchema:
-    snapshot_interval: float = 0.0  # s of simulated time between snapshots; 0: none
-    metrics_interval: float = 0.0  # s between time-series samples; 0: about 200 per run
-    checkpoint_interval: float = 0.0  # s of simulated time between checkpoints; 0: none
-    checkpoint_wall_interval: float = 600.0  # s of wall-clock time between checkpoints
-    figure: bool = True
-    progress: bool = True
+def _schema_of(cls: type) -> type:
+    """A mutable dataclass with the fields, types and defaults of the frozen ``cls``, for
+    typing config nodes (OmegaConf makes frozen dataclasses read-only)."""
+    hints = typing.get_type_hints(cls)
+    fields = [(f.name, hints[f.name], field(default=MISSING if f.default is dataclasses.MISSING
+                                             else f.default)) for f in dataclasses.fields(cls)]
+    return dataclasses.make_dataclass(f"{cls.__name__}Schema", fields)
+
+
+FluidSchema = _schema_of(FluidProperties)
+NetworkSchema = _schema_of(NetworkParams)
 
 
 @dataclass
@@ -40,31 +52,10 @@ class DomainSchema:
 
 
 @dataclass
-class FluidSchema:
-    rho: float = 998.3  # kg/m^3
-    nu: float = 1.004e-6  # m^2/s
-    advection: bool = True
-
-
-@dataclass
 class LidSchema:
     U: float | None = None  # m/s, constant
     times: list[float] | None = None  # s, piecewise constant schedule
     values: list[float] | None = None  # m/s
-
-
-@dataclass
-class NetworkSchema:
-    d0: float = MISSING  # m, lattice spacing
-    perturbation: float = 0.8  # std of the uniform perturbation, in d0
-    cutoff: float = 1.8  # link pairs closer than cutoff * d0
-    lattice: str = "hexagonal"
-
-
-@dataclass
-class BodySchema:
-    attached: bool = False
-    shape: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -74,26 +65,23 @@ class SceneSchema:
     fluid: FluidSchema = field(default_factory=FluidSchema)
     lid: LidSchema = field(default_factory=LidSchema)
     initial_flow: str = "rest"  # rest | couette
-    network: NetworkSchema | None = None
-    bodies: dict[str, BodySchema] = field(default_factory=dict)
+    network: NetworkSchema | None = None  # defaults for every lattice body
+    bodies: dict[str, Any] = field(default_factory=dict)  # typed per kind: plugin_schema
 
 
 @dataclass
 class RunSchema:
     duration: float = MISSING  # s
     dt: float = MISSING  # s
-    seed: int = 0
-    resume: bool = False
-    output: OutputSchema = field(default_factory=OutputSchema)
+    seed: int = MISSING
+    resume: bool = MISSING
     solver: dict[str, Any] = field(default_factory=dict)
     kernel: dict[str, Any] = field(default_factory=dict)
     spring: dict[str, Any] = field(default_factory=dict)
     breakage: dict[str, Any] = field(default_factory=dict)
+    integrator: dict[str, Any] = field(default_factory=dict)
+    observers: dict[str, Any] = field(default_factory=dict)
     scene: SceneSchema = field(default_factory=SceneSchema)
-
-
-#: leading constructor arguments the framework supplies, per family (not user parameters)
-CONTEXT_ARGUMENTS = {"solver": 3, "spring": 2, "breakage": 0, "shape": 1}
 
 
 def _omegaconf_type(annotation: Any) -> Any:
@@ -115,22 +103,29 @@ def _omegaconf_type(annotation: Any) -> Any:
     return Any
 
 
-def plugin_schema(family: str, name: str, implementation: Any, name_key: str = "name") -> type:
-    """A dataclass typing the parameters of one implementation, from its constructor.
+def settings_parameters(family: str, implementation: Any) -> list[inspect.Parameter]:
+    """The constructor parameters a user sets: those after the family's context arguments."""
+    signature = inspect.signature(implementation, eval_str=True)
+    params = list(signature.parameters.values())[len(FAMILIES[family].context):]
+    return [p for p in params if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
 
-    ``name_key`` is the key that chose the implementation (``kind`` for shapes).
-    """
-    fields: list[tuple] = [(name_key, str, field(default=name))]
-    if family in CONTEXT_ARGUMENTS:
-        signature = inspect.signature(implementation, eval_str=True)
-        params = list(signature.parameters.values())[CONTEXT_ARGUMENTS[family]:]
-        for p in params:
-            if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
-                continue
-            default = MISSING if p.default is inspect.Parameter.empty else p.default
-            typ = _omegaconf_type(p.annotation)
-            if isinstance(default, (list, dict)):
-                fields.append((p.name, typ, field(default_factory=lambda d=default: d)))
-            else:
-                fields.append((p.name, typ, field(default=default)))
-    return dataclasses.make_dataclass(f"{family}_{name}_params", fields)
+
+def plugin_schema(family: str, name: str, implementation: Any) -> type:
+    """A dataclass typing the settings of one implementation, from its constructor."""
+    key = FAMILIES[family].name_key
+    fields: list[tuple] = [(key, str, field(default=name))]
+    for p in settings_parameters(family, implementation):
+        default = MISSING if p.default is inspect.Parameter.empty else p.default
+        typ = _omegaconf_type(p.annotation)
+        if isinstance(default, (list, dict)):
+            fields.append((p.name, typ, field(default_factory=lambda d=default: d)))
+        else:
+            fields.append((p.name, typ, field(default=default)))
+    return dataclasses.make_dataclass(f"{family}_{name}_settings", fields)
+
+
+def plugin_defaults(family: str, name: str, implementation: Any) -> dict[str, Any]:
+    """The settings of one implementation with their defaults, as a plain mapping (``???`` for
+    a required one): the Hydra config node of ``family=name``."""
+    return OmegaConf.to_container(OmegaConf.structured(plugin_schema(family, name,
+                                                                     implementation)))

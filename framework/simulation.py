@@ -1,220 +1,298 @@
-"""The time loop (Alpkvist & Klapper, "Numerical procedure"; first order in time).
+"""The simulation: the State, the phases of a step, and the time loop.
 
-One step carries the state ``(t, u, X, links)`` forward:
+A step carries the ``State`` (``framework.state``) from ``t`` to ``t + dt`` through named
+phases.  The *integrator* plugin decides their order; the simulation provides them:
 
-1. **interpolate** the velocity to the particles with the weights built at ``X^n`` (eq. 6);
-2. **move** the particles, ``X^{n+1} = X^n + dt U(X^n)`` (explicit Euler);
-3. **tensions** of the intact links at ``X^{n+1}`` from the spring law (eq. 7);
-4. **break** the links the breakage rule condemns (skipped for a rule that never breaks);
-5. **spread** the link forces to the grid with weights built once at ``X^{n+1}`` (eq. 4) --
-   the same weights serve the next step's interpolation;
-6. **fluid step** to ``t + dt`` with the ceiling at ``U(t + dt)`` (eqs. 1-2);
-7. **observers**: metrics and snapshots on their schedules; a NaN/CFL check every step.
+- **weights** ``X -> S``: the spreading/interpolation operator at positions ``X`` (eqs. 4, 6);
+  built once per positions array and reused by every phase that asks for the same array;
+- **interpolate** ``S, u -> U``: particle velocities from the MAC velocity (eq. 6);
+- **move** ``X, U, dt -> X'``: explicit motion ``X' = X + dt U``, with a CFL check;
+- **evaluate forces** ``X, elapsed -> tensions and point forces``: pure, no side effects; the
+  laws see their memory as committed ``elapsed`` seconds ago (eq. 7);
+- **spread** ``S, forces -> f``: the force density on the grid (eq. 4);
+- **fluid step** ``u, f, dt -> u'``: first-order (the paper's) or time-centred (eqs. 1-2);
+- **commit** ``X', dt``: once per step, at the step's final positions: break the links the
+  rule condemns, advance the laws' memory and relax rest lengths, store ``X'``.
 
-A scene without bodies runs only step 6; without anchors no anchor link exists; with breakage
-``none`` step 4 is never called.
+The paper's scheme, integrator ``euler`` (first order)::
+
+    S^n = weights(X^n)                          # built at the end of the previous step
+    U^n = interpolate(S^n, u^n)
+    X^{n+1} = move(X^n, U^n, dt)
+    F = evaluate forces(X^{n+1}, elapsed = dt)
+    commit(X^{n+1}, dt, F)                      # broken links leave F
+    f = spread(weights(X^{n+1}), F)             # these weights serve the next step
+    u^{n+1} = fluid step(u^n, f, dt)
+
+``midpoint`` (second order) is in ``plugins/integrators/midpoint.py``.  After the integrator's
+step the loop advances ``t`` and the step count, stops on non-finite velocities, and calls the
+observers whose schedule is due (``framework.observers``).  The step size is ``dt``, shortened
+where needed to land exactly on an observer's output time, a switch of the lid schedule, or the
+end.
+
+A scene without bodies runs only the fluid step; without anchors no anchor link exists; with
+breakage ``none`` the rule is never called; a law without memory is never committed.
 """
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from framework import metrics
-from framework.config import RunSpec
-from framework.errors import SimulationUnstable
+from framework.errors import ConfigError, SimulationUnstable
 from framework.grid import CHANNEL
 from framework.ib import SpreadingOperator
-from framework.network import Network, build_network, link_forces, link_geometry
-from framework.registry import Registry, default_registry
+from framework.links import LinkGroup, LinkMechanics
+from framework.network import Network, link_forces, link_geometry
+from framework.observers import TIME_TOLERANCE
+from framework.state import State
 
-SERIES = ("intact_links", "broken_links", "fragments", "detached_fraction", "kinetic_energy",
-          "elastic_energy", "max_speed", "max_divergence", "floor_shear_stress",
-          "ceiling_shear_stress", "anchor_force_x", "lid_velocity")
+if TYPE_CHECKING:
+    from framework.config import RunSpec
+    from framework.observers import Observer
+    from framework.registry import Registry
 
 
-@dataclass
-class Record:
-    """What the observers collected: time series and snapshots."""
+@dataclass(frozen=True)
+class ForceEvaluation:
+    """Tensions of the intact links at some particle positions, and the forces they exert.
 
-    time: list[float] = field(default_factory=list)
-    series: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in SERIES})
-    snapshot_time: list[float] = field(default_factory=list)
-    snapshots: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    ``links`` (indices of the links evaluated), ``vec`` (link vectors from ``i`` to ``j``),
+    ``length``, ``tension``; ``points`` the particle and anchor positions used.
+    """
+
+    links: np.ndarray
+    vec: np.ndarray
+    length: np.ndarray
+    tension: np.ndarray
+    points: np.ndarray
+
+    def point_forces(self, network: Network, drop: np.ndarray | None = None) -> np.ndarray:
+        """Force on every point (n_points, dim), without the links ``drop`` (indices)."""
+        if drop is None or drop.size == 0:
+            return link_forces(self.points, network, self.links, self.vec, self.length,
+                               self.tension)
+        keep = ~np.isin(self.links, drop, assume_unique=True)
+        return link_forces(self.points, network, self.links[keep], self.vec[keep],
+                           self.length[keep], self.tension[keep])
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What one step did, for the observers: its size, the particle velocity that moved the
+    particles over it (``None`` without bodies) and the links it broke (indices)."""
+
+    dt: float
+    particle_velocity: np.ndarray | None
+    broken: np.ndarray
+
+
+def build(registry: Registry, family: str, choice, *context, where: str | None = None):
+    """An implementation of ``family`` built from a ``PluginChoice`` and its context; a bad
+    setting the constructor refuses becomes a one-line ConfigError naming ``where`` (by default
+    the family's config group)."""
+    cls = registry.get(family, choice.name)
+    try:
+        return cls(*context, **choice.params)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where or family}: {exc}") from None
 
 
 class Simulation:
-    """A scene materialised: solver, kernel, laws, network and state."""
+    """A scene materialised: its components, its State and the phases of a step."""
 
-    def __init__(self, spec: RunSpec, registry: Registry | None = None):
+    def __init__(self, spec: RunSpec, registry: Registry):
         self.spec = spec
-        reg = registry or default_registry()
         self.grid = grid = spec.grid
-        self.solver = reg.get("solver", spec.solver.name)(grid, spec.fluid, spec.dt,
-                                                          **spec.solver.params)
-        self.t = 0.0
-        self.step_count = 0
-        self.velocity = grid.zero_velocity()
+        self.solver = build(registry, "solver", spec.solver, grid, spec.fluid)
+        self.integrator = build(registry, "integrator", spec.integrator)
+        velocity = grid.zero_velocity()
         if spec.initial_flow == "couette" and grid.kind == CHANNEL:
             z = grid.coordinates(grid.dim - 1, 0.5)
             shape = [1] * grid.dim
             shape[0] = z.size
-            self.velocity[0][...] = (spec.lid(0.0) * z / grid.lengths[-1]).reshape(shape)
+            velocity[0][...] = (spec.lid(0.0) * z / grid.lengths[-1]).reshape(shape)
+        rng = np.random.default_rng(spec.seed)
         self.network: Network | None = None
-        self.kernel = self.spring = self.breakage = None
-        self.operator: SpreadingOperator | None = None
-        self.force = None
-        self.anchor_force = np.zeros(grid.dim)
+        self.kernel = self.mechanics = None
+        positions = table = None
         if spec.bodies:
-            self.kernel = reg.get("kernel", spec.kernel.name)
-            self.spring = reg.get("spring", spec.spring.name)(grid.dim, spec.network,
-                                                              **spec.spring.params)
-            rule = reg.get("breakage", spec.breakage.name)(**spec.breakage.params)
-            self.breakage = rule if rule.breaks_links else None
-            self.rng = np.random.default_rng(spec.seed)
-            self.network = build_network(list(spec.bodies), spec.network, grid, self.rng)
-            self.initial_positions = self.network.positions.copy()
-            self.previous_length = None  # link lengths one step ago, for rate-dependent laws
-            self._spread_network_forces()
-        self.connectivity = metrics.Connectivity(self.network) if self.network else None
+            self.kernel = build(registry, "kernel", spec.kernel)
+            pieces = [b.body.materialise(rng) for b in spec.bodies]
+            names = [b.body.name for b in spec.bodies]
+            self.network = Network.join(names, pieces, [b.body.attached for b in spec.bodies],
+                                        spec.bodies[0].body.network.d0)
+            self.mechanics = LinkMechanics(self.network, self._groups(registry))
+            positions = self.network.points[: self.network.n_particles].copy()
+            _, length = link_geometry(self.network.points, self.network, grid)
+            table = self.mechanics.initial_table(length)
+        self.state = State(t=0.0, step=0, velocity=velocity, positions=positions, links=table,
+                           solver={}, rng=rng)
+        self.observers: list[Observer] = []
+        self.last_step: StepReport | None = None
+        self._weights: tuple[np.ndarray, SpreadingOperator] | None = None
+        self._landing: float | None = None
+        self._state_forces: tuple | None = None
 
-    # --- the step ------------------------------------------------------------------------------
-    def _spread_network_forces(self) -> None:
-        """Steps 3-5: tensions, breakage and spreading at the current particle positions."""
-        net, grid = self.network, self.grid
-        alive = np.flatnonzero(net.alive)
-        vec, length = link_geometry(net, grid, alive)
-        rate = None
-        if self.spring.needs_rate:
-            rate = (np.zeros_like(length) if self.previous_length is None
-                    else (length - self.previous_length[alive]) / self.spec.dt)
-        tension = self.spring.tension(length, net.rest[alive], rate)
-        if self.breakage is not None:
-            broken = self.breakage.broken(length, net.rest[alive], net.initial_rest[alive],
-                                          tension)
-            if broken.any():
-                net.alive[alive[broken]] = False
-                keep = ~broken
-                alive, vec, length, tension = alive[keep], vec[keep], length[keep], tension[keep]
-        if self.spring.needs_rate:
-            full = np.zeros(net.rest.size) if self.previous_length is None else \
-                self.previous_length
-            full[alive] = length
-            self.previous_length = full
-        forces = link_forces(net, grid, alive, vec, length, tension)
-        self.anchor_force = forces[net.n_particles:].sum(axis=0)
-        self.operator = SpreadingOperator(grid, self.kernel, net.positions)
-        self.force = self.operator.spread(forces[: net.n_particles])
-        if self.spring.relaxes:
-            net.rest[alive] = self.spring.advance_rest(length, net.rest[alive], self.spec.dt)
+    def _groups(self, registry: Registry) -> list[LinkGroup]:
+        """One law and rule per distinct (spring choice, network settings) among the bodies."""
+        keys: dict[tuple, list[int]] = {}
+        for b, body in enumerate(self.spec.bodies):
+            key = (body.spring.name, tuple(sorted((k, repr(v)) for k, v in
+                                                  body.spring.params.items())), body.body.network)
+            keys.setdefault(key, []).append(b)
+        groups = []
+        for members in keys.values():
+            first = self.spec.bodies[members[0]]
+            law = build(registry, "spring", first.spring, self.grid.dim, first.body.network)
+            rule = build(registry, "breakage", self.spec.breakage, law, first.body.network)
+            links = None
+            if len(keys) > 1:
+                links = np.flatnonzero(np.isin(self.network.link_body, members))
+            groups.append(LinkGroup(law=law, rule=rule if rule.breaks_links else None,
+                                    links=links))
+        return groups
 
-    def step(self) -> None:
-        spec = self.spec
-        dt = spec.dt
-        if self.network is not None:
-            particle_velocity = self.operator.interpolate(self.velocity, spec.lid(self.t))
-            cfl = float(np.max(np.abs(particle_velocity))) * dt / self.grid.h
-            if not cfl <= 1.0:  # also catches NaN
-                raise SimulationUnstable(
-                    f"the run went unstable at t = {self.t:.6g} s (step {self.step_count}): "
-                    f"particles would move {cfl:.3g} cells in one step; reduce dt (now {dt:g} s) "
-                    f"or soften the springs")
-            self.network.positions[...] += dt * particle_velocity
-            self._spread_network_forces()
-        self.velocity = self.solver.step(self.velocity, self.force, spec.lid(self.t + dt))
-        self.step_count += 1
-        self.t = self.step_count * dt
-        if not np.isfinite(self.velocity[0].sum()):
+    # --- the phases ------------------------------------------------------------------------
+    def lid(self, t: float) -> float:
+        """Ceiling velocity at ``t`` (m/s)."""
+        return self.spec.lid(t)
+
+    def weights(self, positions: np.ndarray) -> SpreadingOperator:
+        """The spreading/interpolation operator at ``positions``, built once per array."""
+        if self._weights is None or self._weights[0] is not positions:
+            self._weights = (positions, SpreadingOperator(self.grid, self.kernel, positions))
+        return self._weights[1]
+
+    def interpolate(self, operator: SpreadingOperator, velocity: tuple[np.ndarray, ...],
+                    lid_velocity: float) -> np.ndarray:
+        """Particle velocities (m/s), shape (n_particles, dim)."""
+        return operator.interpolate(velocity, lid_velocity)
+
+    def move(self, positions: np.ndarray, particle_velocity: np.ndarray,
+             dt: float) -> np.ndarray:
+        """``positions + dt * particle_velocity``; stops a run whose particles would move more
+        than a cell in one step (or whose velocity is not finite)."""
+        cfl = float(np.max(np.abs(particle_velocity))) * dt / self.grid.h
+        if not cfl <= 1.0:  # also catches NaN
             raise SimulationUnstable(
-                f"the run went unstable at t = {self.t:.6g} s (step {self.step_count}): "
-                f"non-finite velocity; reduce dt (now {dt:g} s)")
+                f"the run went unstable at t = {self.state.t:.6g} s (step {self.state.step}): "
+                f"particles would move {cfl:.3g} cells in one step; reduce dt (now {dt:g} s) "
+                f"or soften the springs")
+        return positions + dt * particle_velocity
 
-    # --- observers -----------------------------------------------------------------------------
-    def sample(self, record: Record) -> None:
-        grid, fluid = self.grid, self.spec.fluid
-        lid = self.spec.lid(self.t)
-        s = record.series
-        record.time.append(self.t)
-        if self.network is not None:
-            net = self.network
-            intact = int(np.count_nonzero(net.alive))
-            fragments, detached = self.connectivity()
-            alive = np.flatnonzero(net.alive)
-            _, length = link_geometry(net, grid, alive)
-            elastic = float(self.spring.energy(length, net.rest[alive]).sum())
-        else:
-            intact, fragments, detached, elastic = 0, 0, 0.0, 0.0
-        s["intact_links"].append(intact)
-        s["broken_links"].append(0 if self.network is None else self.network.alive.size - intact)
-        s["fragments"].append(fragments)
-        s["detached_fraction"].append(detached)
-        s["kinetic_energy"].append(metrics.kinetic_energy(grid, fluid.rho, self.velocity))
-        s["elastic_energy"].append(elastic)
-        s["max_speed"].append(metrics.max_speed(grid, self.velocity))
-        s["max_divergence"].append(float(np.abs(self.solver.divergence(self.velocity)).max()))
-        if grid.kind == CHANNEL:
-            floor, ceiling = metrics.wall_shear_stresses(grid, fluid.rho, fluid.nu,
-                                                         self.velocity, lid)
-        else:
-            floor = ceiling = 0.0
-        s["floor_shear_stress"].append(floor)
-        s["ceiling_shear_stress"].append(ceiling)
-        s["anchor_force_x"].append(float(self.anchor_force[0]))
-        s["lid_velocity"].append(lid)
+    def points(self, positions: np.ndarray) -> np.ndarray:
+        """Particle positions followed by the fixed anchors."""
+        net = self.network
+        if net.points.shape[0] == net.n_particles:
+            return positions
+        return np.concatenate([positions, net.anchors])
 
-    def snapshot(self, record: Record) -> None:
-        record.snapshot_time.append(self.t)
-        snaps = record.snapshots
-        names = tuple(f"velocity_{a}" for a in self.grid.axis_names)
-        for name, field_ in zip(names, metrics.centred_velocity(self.grid, self.velocity),
-                                strict=True):
-            snaps.setdefault(name, []).append(field_.copy())
-        if self.network is not None:
-            snaps.setdefault("position", []).append(self.network.positions.copy())
-            snaps.setdefault("link_intact", []).append(self.network.alive.astype(np.int8))
+    def evaluate_forces(self, positions: np.ndarray, elapsed: float) -> ForceEvaluation:
+        """Tensions of the intact links at ``positions`` (pure: the state is not touched)."""
+        table = self.state.links
+        links = np.flatnonzero(table.alive)
+        points = self.points(positions)
+        vec, length = link_geometry(points, self.network, self.grid, links)
+        tension = self.mechanics.tensions(links, length, table, elapsed)
+        return ForceEvaluation(links=links, vec=vec, length=length, tension=tension,
+                               points=points)
 
-    def run(self, progress: Callable[[Simulation], None] | None = None,
-            checkpoint: Callable[[Simulation, Record], None] | None = None,
-            record: Record | None = None) -> Record:
-        """Run to ``duration``.
+    def state_forces(self) -> ForceEvaluation:
+        """The elastic link forces of the current state (``elapsed = 0``), for diagnostics;
+        computed once per state however many observers ask."""
+        key = (self.state.positions, self.state.step)
+        if self._state_forces is None or self._state_forces[0][0] is not key[0] \
+                or self._state_forces[0][1] != key[1]:
+            self._state_forces = (key, self.evaluate_forces(self.state.positions, 0.0))
+        return self._state_forces[1]
 
-        ``progress`` is called after every step; ``checkpoint`` whenever one is due (every
-        ``output.checkpoint_interval`` of simulated time and every
-        ``output.checkpoint_wall_interval`` of wall-clock time); ``record`` continues the
-        observers of a restored run.
+    def spread(self, operator: SpreadingOperator, evaluation: ForceEvaluation,
+               drop: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+        """Force density (N/m^3) on the MAC faces from the links' forces on the particles."""
+        forces = evaluation.point_forces(self.network, drop)
+        return operator.spread(forces[: self.network.n_particles])
+
+    def fluid_step(self, velocity: tuple[np.ndarray, ...], force: tuple[np.ndarray, ...] | None,
+                   dt: float) -> tuple[np.ndarray, ...]:
+        """The solver's first-order step from ``t`` to ``t + dt``."""
+        return self.solver.step(velocity, force, self.lid(self.state.t + dt), dt)
+
+    def fluid_centred_step(self, velocity: tuple[np.ndarray, ...],
+                           force: tuple[np.ndarray, ...] | None,
+                           dt: float) -> tuple[np.ndarray, ...]:
+        """The solver's time-centred step, ``force`` taken at ``t + dt/2``."""
+        return self.solver.centred_step(velocity, force, self.lid(self.state.t + dt), dt,
+                                        self.state.solver)
+
+    def commit(self, positions: np.ndarray, dt: float,
+               evaluation: ForceEvaluation | None = None) -> np.ndarray:
+        """End of step at ``positions``: break links, advance memory, store the positions.
+
+        ``evaluation`` (taken at these positions ``dt`` after the last commit) is reused when
+        given.  Returns the indices of the links broken now.
         """
-        spec = self.spec
-        n_steps = spec.n_steps
-        out = spec.output
-        metric_every = (max(1, int(round(out.metrics_interval / spec.dt)))
-                        if out.metrics_interval > 0 else max(1, n_steps // 200))
-        snap_every = (max(1, int(round(out.snapshot_interval / spec.dt)))
-                      if out.snapshot_interval > 0 else 0)
-        checkpoint_every = (max(1, int(round(out.checkpoint_interval / spec.dt)))
-                            if out.checkpoint_interval > 0 else 0)
-        if record is None:
-            record = Record()
-            self.sample(record)
-            if snap_every:
-                self.snapshot(record)
-        self.last_record = record  # what an interrupted run still has
-        last_checkpoint = time.monotonic()
-        while self.step_count < n_steps:
-            self.step()
-            n = self.step_count
-            if n % metric_every == 0 or n == n_steps:
-                self.sample(record)
-            if snap_every and (n % snap_every == 0 or n == n_steps):
-                self.snapshot(record)
-            if checkpoint is not None and n < n_steps:
-                wall_due = (out.checkpoint_wall_interval > 0 and time.monotonic()
-                            - last_checkpoint >= out.checkpoint_wall_interval)
-                if wall_due or (checkpoint_every and n % checkpoint_every == 0):
-                    checkpoint(self, record)
-                    last_checkpoint = time.monotonic()
-            if progress is not None:
-                progress(self)
-        return record
+        if evaluation is None:
+            evaluation = self.evaluate_forces(positions, dt)
+        table = self.state.links
+        links, length = evaluation.links, evaluation.length
+        broken = self.mechanics.broken(links, length, evaluation.tension, table)
+        if broken.any():
+            table.alive[links[broken]] = False
+            links, length = links[~broken], length[~broken]
+        self.mechanics.advance(links, length, table, dt)
+        self.state.positions = positions
+        return evaluation.links[broken]
+
+    # --- the loop --------------------------------------------------------------------------
+    @property
+    def finished(self) -> bool:
+        return self.state.t >= self.spec.duration - TIME_TOLERANCE * self.spec.dt
+
+    def step_size(self) -> float:
+        """``dt``, or less to land exactly on the next output time, lid switch or the end
+        (a full step that reaches one within ``TIME_TOLERANCE * dt`` is not shortened)."""
+        t, dt = self.state.t, self.spec.dt
+        targets = [self.spec.duration, *self.spec.lid.times]
+        for observer in self.observers:
+            if observer.schedule is not None:
+                targets.append(observer.schedule.next_time(t))
+        tol = TIME_TOLERANCE * dt
+        landing = min(x for x in targets if x is not None and x > t + tol)
+        if landing - t >= dt - tol:
+            self._landing = None
+            return dt
+        self._landing = landing
+        return landing - t
+
+    def advance(self) -> StepReport:
+        """One step by the integrator, then the time and step count."""
+        dt = self.step_size()
+        report = self.integrator.step(self, dt)
+        state = self.state
+        state.step += 1
+        if self._landing is not None:
+            state.clock = (self._landing, state.step)
+        state.t = state.clock[0] + (state.step - state.clock[1]) * self.spec.dt
+        if not np.isfinite(state.velocity[0].sum()):
+            raise SimulationUnstable(
+                f"the run went unstable at t = {state.t:.6g} s (step {state.step}): "
+                f"non-finite velocity; reduce dt (now {self.spec.dt:g} s)")
+        self.last_step = report
+        return report
+
+    def run(self) -> None:
+        """Advance to ``duration``, calling the observers (``framework.observers``)."""
+        resumed = self.state.step > 0
+        for observer in self.observers:
+            observer.start(self, resumed)
+        while not self.finished:
+            self.advance()
+            final = self.finished
+            for observer in self.observers:
+                if observer.schedule is not None and observer.schedule.due(self, final):
+                    observer.observe(self)

@@ -89,9 +89,11 @@ class Projection:
         self._inverse_laplacian = 1.0 / lam
         self._inverse_laplacian.flat[0] = 0.0
 
-    def project_inplace(self, velocity: list[np.ndarray]) -> None:
-        """Make ``velocity`` (a list of MAC components) discretely divergence-free."""
+    def project_inplace(self, velocity: list[np.ndarray]) -> np.ndarray:
+        """Make ``velocity`` (a list of MAC components) discretely divergence-free; returns the
+        potential ``phi`` (m^2/s) whose gradient was removed."""
         g = self.spectral.grid
         phi = self.spectral.solve(divergence(g, velocity), PRESSURE, self._inverse_laplacian)
         for c in range(g.dim):
             velocity[c] -= gradient_component(g, phi, c)
+        return phi

@@ -15,7 +15,7 @@ import framework
 from framework.config import resolve
 from framework.errors import ConfigError, SimulationUnstable
 from framework.lid import LidSchedule
-from framework.simulation import Simulation
+from framework.registry import default_registry
 
 REQUIRED_SERIES = ["intact_links", "broken_links", "fragments", "detached_fraction",
                    "kinetic_energy", "elastic_energy", "max_speed", "max_divergence"]
@@ -24,7 +24,7 @@ CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 
 
 def test_run_returns_and_writes_the_documented_dataset(tmp_path):
-    cfg = framework.compose(QUICK + ["output.snapshot_interval=0.0025"])
+    cfg = framework.compose(QUICK + ["observers.snapshots.interval=0.0025"])
     ds = framework.run(cfg, outdir=tmp_path, progress=False)
     for name in REQUIRED_SERIES:
         assert ds[name].dims == ("time",)
@@ -55,7 +55,7 @@ def test_no_snapshot_variables_unless_asked():
 def test_couette_scene_reaches_the_series_solution():
     cfg = framework.compose(["scene=couette", "duration=0.03", "dt=2.5e-4",
                              "scene.domain.Nx=8", "scene.domain.Nz=32",
-                             "scene.domain.Lx=75e-6", "output.snapshot_interval=0.03"])
+                             "scene.domain.Lx=75e-6", "observers.snapshots.interval=0.03"])
     ds = framework.run(cfg, progress=False)
     H, U, nu, t = 300e-6, 1e-3, 1.004e-6, 0.03
     z = ds.z.values
@@ -74,12 +74,12 @@ def test_unknown_plugin_name_lists_the_known_ones():
 
 def test_bad_setting_is_a_config_error_naming_it():
     with pytest.raises(ConfigError, match="dt="):
-        resolve(framework.compose(QUICK + ["dt=-1"]))
+        resolve(framework.compose(QUICK + ["dt=-1"]), default_registry())
     with pytest.raises(ConfigError, match="square"):
-        resolve(framework.compose(QUICK + ["scene.domain.Nx=100"]))
+        resolve(framework.compose(QUICK + ["scene.domain.Nx=100"]), default_registry())
     with pytest.raises(ConfigError, match="increasing"):
         resolve(framework.compose(QUICK + ["scene.lid.U=null", "+scene.lid.times=[0,3,2]",
-                                           "+scene.lid.values=[1e-3,0,1e-3]"]))
+                                           "+scene.lid.values=[1e-3,0,1e-3]"]), default_registry())
 
 
 def test_piecewise_lid_schedule():
@@ -93,9 +93,12 @@ def test_unstable_run_stops_with_a_clear_message():
         framework.run(cfg, progress=False)
 
 
-def test_step_protocol_order_and_only_what_the_scene_uses():
-    """interpolate -> tensions -> break -> spread -> fluid step; nothing else per step."""
-    sim = Simulation(resolve(framework.compose(QUICK)))
+PHASES = ("weights", "interpolate", "move", "evaluate_forces", "commit", "spread", "fluid_step",
+          "fluid_centred_step")
+
+
+def _record_phases(sim) -> list[str]:
+    """Wrap every phase of ``sim`` (and its law's tension, its rule's verdict) to log calls."""
     calls: list[str] = []
 
     def record(obj, method, label):
@@ -107,31 +110,40 @@ def test_step_protocol_order_and_only_what_the_scene_uses():
 
         setattr(obj, method, wrapper)
 
-    record(sim.operator, "interpolate", "interpolate")
-    record(sim.spring, "tension", "tension")
-    record(sim.breakage, "broken", "break")
-    record(sim.solver, "step", "fluid")
-    import framework.simulation as simulation_module
+    for phase in PHASES:
+        record(sim, phase, phase)
+    for group in sim.mechanics.groups:
+        record(group.law, "tension", "tension")
+        if group.rule is not None:
+            record(group.rule, "broken", "break")
+    return calls
 
-    original_operator = simulation_module.SpreadingOperator
 
-    class RecordingOperator(original_operator):
-        def spread(self, forces):
-            calls.append("spread")
-            return super().spread(forces)
+def test_step_protocol_order_of_the_phases():
+    """The protocols written in framework/simulation.py and plugins/integrators/midpoint.py."""
+    euler = framework.make_simulation(framework.compose(QUICK))
+    calls = _record_phases(euler)
+    euler.advance()
+    # the weights at X^n were built at the end of the previous step (here: the first call
+    # builds them; the second, at X^{n+1}, is the one the next step reuses)
+    assert calls == ["weights", "interpolate", "move", "evaluate_forces", "tension", "commit",
+                     "break", "weights", "spread", "fluid_step"]
+    calls.clear()
+    euler.advance()
+    assert calls.count("weights") == 2 and calls.count("tension") == 1
 
-    simulation_module.SpreadingOperator = RecordingOperator
-    try:
-        sim.step()
-    finally:
-        simulation_module.SpreadingOperator = original_operator
-    assert calls == ["interpolate", "tension", "break", "spread", "fluid"]
 
-    # breakage none: the rule is never called; no bodies: no kernel, spring or network at all
-    quiet = Simulation(resolve(framework.compose(QUICK + ["breakage=none"])))
-    assert quiet.breakage is None
-    empty = Simulation(resolve(framework.compose(["scene=couette"])))
-    assert empty.network is None and empty.kernel is None and empty.spring is None
+
+def test_a_scene_builds_only_what_it_uses():
+    # breakage none: no rule at all; a law without memory is never committed
+    quiet = framework.make_simulation(framework.compose(QUICK + ["breakage=none"]))
+    assert quiet.mechanics.groups[0].rule is None and not quiet.mechanics.breaks
+    assert not quiet.mechanics.stateful and quiet.state.links.memory == {}
+    # no bodies: no kernel, links or network; the state has no positions
+    empty = framework.make_simulation(framework.compose(["scene=couette"]))
+    assert empty.network is None and empty.kernel is None and empty.mechanics is None
+    assert empty.state.positions is None and empty.state.links is None
+    assert empty.state.solver == {}  # euler keeps no solver memory
 
 
 def _cli(args, tmp_path, **kw):
@@ -146,7 +158,7 @@ def test_command_line_run_and_multirun(tmp_path):
     assert (tmp_path / "run" / "result.nc").exists() and (tmp_path / "run" / "figure.png").exists()
     with xr.open_dataset(tmp_path / "run" / "result.nc") as ds:
         assert "kernel=peskin3" in ds.attrs["plugins"]
-    sweep = _cli(["--multirun", *QUICK, "output.figure=false", "spring.G=0.5,2",
+    sweep = _cli(["--multirun", *QUICK, "observers.figure=false", "spring.G=0.5,2",
                   "hydra.sweep.dir=sweep"], tmp_path)
     assert sweep.returncode == 0, sweep.stderr
     for job in ("0", "1"):

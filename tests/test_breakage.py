@@ -17,7 +17,8 @@ from framework import compose, registry, run
 
 
 def _strain(**kw):
-    return registry.get("breakage", "strain")(**kw)
+    # the strain rule reads neither the spring law nor the network settings
+    return registry.get("breakage", "strain")(None, None, **kw)
 
 
 def test_strain_breaks_exactly_past_twice_the_rest_length():
@@ -57,7 +58,7 @@ def test_strain_reference_rest_length_switch():
 
 
 def test_none_rule_never_breaks():
-    rule = registry.get("breakage", "none")()
+    rule = registry.get("breakage", "none")(None, None)
     assert rule.breaks_links is False
     rest = np.ones(4)
     length = np.array([1.0, 3.0, 1e6, np.inf])
@@ -84,8 +85,8 @@ def _pair_overrides(duration: float) -> list[str]:
             f"+scene.bodies.pair.shape={{kind:rectangle,lower:[{lower[0]},{lower[1]}],"
             f"upper:[{upper[0]},{upper[1]}]}}",
             f"+scene.network={{d0:{D0},perturbation:0.0,cutoff:1.1}}",
-            f"duration={duration}", f"dt={DT}", f"output.metrics_interval={DT}",
-            "output.figure=false", "output.progress=false"]
+            f"duration={duration}", f"dt={DT}", f"observers.metrics.interval={DT}",
+            "observers.figure=false", "observers.progress=false"]
 
 
 def test_link_breaks_once_in_shear_flow():

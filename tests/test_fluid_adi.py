@@ -53,10 +53,10 @@ def face_coordinates(grid: Grid, component: int | None) -> list[np.ndarray]:
 
 
 def advance(solver: ProjectionADISolver | FFTSolver, velocity: tuple[np.ndarray, ...],
-            steps: int, force: tuple[np.ndarray, ...] | None = None,
+            steps: int, dt: float, force: tuple[np.ndarray, ...] | None = None,
             lid: float = 0.0) -> tuple[np.ndarray, ...]:
     for _ in range(steps):
-        velocity = solver.step(velocity, force, lid)
+        velocity = solver.step(velocity, force, lid, dt)
     return velocity
 
 
@@ -85,8 +85,8 @@ def test_startup_couette_converges_second_order_in_h(dim: int, solver_cls: type)
     for nz in RESOLUTIONS:
         grid = channel(dim, nz)
         steps = nz**2 // 4  # nu dt / h^2 = 0.4 exactly
-        solver = solver_cls(grid, fluid(), T_VISCOUS / steps)
-        u = advance(solver, grid.zero_velocity(), steps, lid=U)
+        solver, dt = solver_cls(grid, fluid()), T_VISCOUS / steps
+        u = advance(solver, grid.zero_velocity(), steps, dt, lid=U)
         z = face_coordinates(grid, 0)[-1]
         errors.append(np.abs(u[0] - couette_series(z, T_VISCOUS)).max() / U)
         assert all(np.abs(c).max() < 1e-12 * U for c in u[1:])  # nothing drives v or w
@@ -122,8 +122,8 @@ def test_decaying_channel_mode_converges_second_order_in_h(dim: int, solver_cls:
                 grid.velocity_shape(1))
             rate += NU * (2 * np.pi / H) ** 2
         exact = [c * np.exp(-rate * t) for c in velocity]
-        solver = solver_cls(grid, fluid(advection=dim == 2), t / steps)
-        u = advance(solver, tuple(velocity), steps)
+        solver, dt = solver_cls(grid, fluid(advection=dim == 2)), t / steps
+        u = advance(solver, tuple(velocity), steps, dt)
         scale = U * np.exp(-rate * t)
         errors.append(max(np.abs(a - b).max() for a, b in zip(u, exact, strict=True)) / scale)
     p = orders(errors)
@@ -144,8 +144,8 @@ def test_taylor_green_decay_in_the_periodic_box() -> None:
         xw, zw = face_coordinates(grid, 1)
         velocity = (U * np.sin(k * xu) * np.cos(k * zu), -U * np.cos(k * xw) * np.sin(k * zw))
         steps = n**2 // 4  # nu dt / h^2 = 0.4
-        solver = ProjectionADISolver(grid, fluid(), T_VISCOUS / steps)
-        u = advance(solver, velocity, steps)
+        solver, dt = ProjectionADISolver(grid, fluid()), T_VISCOUS / steps
+        u = advance(solver, velocity, steps, dt)
         decay = np.exp(-2 * NU * k**2 * T_VISCOUS)
         errors.append(max(np.abs(a - decay * b).max() for a, b in zip(u, velocity, strict=True))
                       / (U * decay))
@@ -164,7 +164,7 @@ def test_divergence_at_round_off_under_random_forcing(kind: str, cells: tuple[in
     """
     grid = getattr(Grid, kind)(tuple(n * H / cells[-1] for n in cells), cells)
     dt = 2.0 * grid.h**2 / NU
-    solver = ProjectionADISolver(grid, fluid(), dt)
+    solver = ProjectionADISolver(grid, fluid())
     rng = np.random.default_rng(7)
     velocity = grid.zero_velocity()
     amplitude = RHO * U / dt  # N/m^3: about U of velocity change per step
@@ -174,7 +174,7 @@ def test_divergence_at_round_off_under_random_forcing(kind: str, cells: tuple[in
         if kind == "channel":
             force[-1][[0, -1]] = 0.0
         assert np.abs(solver.divergence(force)).max() * grid.h / amplitude > 0.1
-        velocity = solver.step(velocity, tuple(force), U)
+        velocity = solver.step(velocity, tuple(force), U, dt)
         speed = max(np.abs(c).max() for c in velocity)
         assert np.abs(solver.divergence(velocity)).max() * grid.h / speed < 1e-10
     if kind == "channel":
@@ -189,19 +189,19 @@ def test_linear_couette_is_an_exact_steady_state(dim: int) -> None:
     holds exactly; 1e-12 U after 50 steps allows a few ulps of drift per step.
     """
     grid = channel(dim, 12)
-    solver = ProjectionADISolver(grid, fluid(), 20.0 * grid.h**2 / NU)
+    solver, dt = ProjectionADISolver(grid, fluid()), 20.0 * grid.h**2 / NU
     velocity = list(grid.zero_velocity())
     velocity[0] = U * face_coordinates(grid, 0)[-1] / H * np.ones(grid.velocity_shape(0))
-    u = advance(solver, tuple(velocity), 50, lid=U)
+    u = advance(solver, tuple(velocity), 50, dt, lid=U)
     assert np.abs(u[0] - velocity[0]).max() < 1e-12 * U
     assert all(np.abs(c).max() < 1e-12 * U for c in u[1:])
 
 
 def test_uniform_flow_in_the_box_stays_uniform() -> None:
     grid = Grid.box((2 * H, H, H), (8, 4, 4))
-    solver = ProjectionADISolver(grid, fluid(), 5.0 * grid.h**2 / NU)
+    solver, dt = ProjectionADISolver(grid, fluid()), 5.0 * grid.h**2 / NU
     velocity = tuple(np.full(grid.velocity_shape(c), U * (c + 1)) for c in range(3))
-    u = advance(solver, velocity, 10)
+    u = advance(solver, velocity, 10, dt)
     for c in range(3):
         assert np.abs(u[c] - U * (c + 1)).max() < 1e-12 * U
 
@@ -216,14 +216,14 @@ def test_kinetic_energy_never_grows_for_a_huge_time_step(dim: int) -> None:
     relative slack 1e-12 is round-off.
     """
     grid = channel(dim, 16, periodic_cells=16)
-    solver = ProjectionADISolver(grid, fluid(advection=False), 100.0 * grid.h**2 / NU)
+    solver, dt = ProjectionADISolver(grid, fluid(advection=False)), 100.0 * grid.h**2 / NU
     rng = np.random.default_rng(3)
     velocity = [U * rng.standard_normal(grid.velocity_shape(c)) for c in range(dim)]
     velocity[-1][[0, -1]] = 0.0
-    velocity = solver.step(tuple(velocity), None, 0.0)  # project the random start
+    velocity = solver.step(tuple(velocity), None, 0.0, dt)  # project the random start
     energy = [sum(float(np.sum(c**2)) for c in velocity)]
     for _ in range(20):
-        velocity = solver.step(velocity, None, 0.0)
+        velocity = solver.step(velocity, None, 0.0, dt)
         energy.append(sum(float(np.sum(c**2)) for c in velocity))
     assert np.all(np.diff(energy) <= 1e-12 * energy[0]), energy
 
@@ -261,7 +261,7 @@ def test_agrees_with_the_fft_solver_to_first_order_in_dt(cells: tuple[int, ...])
     ladders = {}
     for solver_class in (ProjectionADISolver, FFTSolver):
         ladders[solver_class] = [
-            advance(solver_class(grid, fluid(), t / steps), grid.zero_velocity(), steps,
+            advance(solver_class(grid, fluid()), grid.zero_velocity(), steps, t / steps,
                     force=force, lid=U)
             for steps in (8, 16, 32)]
 

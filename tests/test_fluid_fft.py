@@ -57,9 +57,10 @@ def channel_2d(nz: int, nx: int = 4) -> Grid:
     return Grid.channel((nx * h, H), (nx, nz))
 
 
-def advance(solver: FFTSolver, velocity: Velocity, n_steps: int, lid: float = 0.0) -> Velocity:
+def advance(solver: FFTSolver, velocity: Velocity, n_steps: int, dt: float,
+            lid: float = 0.0) -> Velocity:
     for _ in range(n_steps):
-        velocity = solver.step(velocity, None, lid)
+        velocity = solver.step(velocity, None, lid, dt)
     return velocity
 
 
@@ -91,8 +92,8 @@ def startup_couette_error(nz: int, c: float, t_end: float) -> float:
     """Max error / U of start-up Couette at t_end with dt = t_end / n, n = 0.1 nz**2 / c."""
     grid = channel_2d(nz)
     n_steps = round(NU * t_end / (c * grid.h**2))
-    solver = FFTSolver(grid, WATER, t_end / n_steps, workers=1)
-    u, _ = advance(solver, grid.zero_velocity(), n_steps, U_LID)
+    solver, dt = FFTSolver(grid, WATER, workers=1), t_end / n_steps
+    u, _ = advance(solver, grid.zero_velocity(), n_steps, dt, U_LID)
     z = grid.coordinates(1, 0.5)
     return float(np.max(np.abs(u - couette_series(z, t_end)[:, None])) / U_LID)
 
@@ -128,8 +129,8 @@ def test_startup_couette_first_order_in_dt() -> None:
     n_steps = np.array([10, 20, 40, 80])
     errors = []
     for n in n_steps:
-        solver = FFTSolver(grid, WATER, t_end / n, workers=1)
-        u, _ = advance(solver, grid.zero_velocity(), int(n), U_LID)
+        solver, dt = FFTSolver(grid, WATER, workers=1), t_end / n
+        u, _ = advance(solver, grid.zero_velocity(), int(n), dt, U_LID)
         errors.append(np.max(np.abs(u - reference[:, None])) / U_LID)
     order = observed_order(t_end / n_steps, np.array(errors))
     assert abs(order - 1.0) < ORDER_BAND_DT, (order, errors)
@@ -139,8 +140,8 @@ def test_linear_couette_is_an_exact_discrete_steady_state() -> None:
     """u = U z/H: the ghost value 2U - u continues the line, so L u + b = 0 exactly."""
     grid = channel_2d(16, nx=6)
     velocity = uniform_in_x(grid, lambda z: U_LID * z / H)
-    solver = FFTSolver(grid, WATER, 0.25 * grid.h**2 / NU, workers=1)
-    out = advance(solver, velocity, 50, U_LID)
+    solver, dt = FFTSolver(grid, WATER, workers=1), 0.25 * grid.h**2 / NU
+    out = advance(solver, velocity, 50, dt, U_LID)
     assert np.max(np.abs(out[0] - velocity[0])) < 1e-12 * U_LID
     assert np.max(np.abs(out[1])) < 1e-12 * U_LID
 
@@ -163,8 +164,8 @@ def test_decaying_channel_mode_second_order(m: int) -> None:
     for nz in nzs:
         grid = channel_2d(int(nz))
         n_steps = round(nz**2 / (0.4 * np.pi**2))
-        solver = FFTSolver(grid, WATER, t_end / n_steps, workers=1)
-        u, w = advance(solver, uniform_in_x(grid, mode), n_steps)
+        solver, dt = FFTSolver(grid, WATER, workers=1), t_end / n_steps
+        u, w = advance(solver, uniform_in_x(grid, mode), n_steps, dt)
         exact = np.exp(-lam * t_end) * uniform_in_x(grid, mode)[0]
         errors.append(max(np.max(np.abs(u - exact)), np.max(np.abs(w))) / amp)
     order = observed_order(H / nzs, np.array(errors))
@@ -195,12 +196,12 @@ def test_taylor_green_box_second_order() -> None:
     for n in ns:
         grid = Grid.box((length, length), (int(n), int(n)))
         n_steps = round(nu * t_end / (0.05 * grid.h**2))
-        solver = FFTSolver(grid, fluid, t_end / n_steps, workers=1)
+        solver, dt = FFTSolver(grid, fluid, workers=1), t_end / n_steps
         start = taylor_green(grid, amp, k)
         if n == ns[0]:
             nonlinear = max(np.max(np.abs(a)) for a in advection(grid, start))
             assert nonlinear * t_end / amp > 1.0
-        out = advance(solver, start, n_steps)
+        out = advance(solver, start, n_steps, dt)
         decay = np.exp(-rate * t_end)
         errors.append(max(np.max(np.abs(o - decay * s)) for o, s in zip(out, start, strict=True))
                       / amp)
@@ -225,7 +226,7 @@ def test_advection_vorticity_rate_second_order() -> None:
         u = np.repeat(amp_u * np.sin(k * grid.coordinates(1, 0.5))[:, None], n, axis=1)
         w = np.repeat(amp_w * np.sin(2 * k * grid.coordinates(0, 0.5))[None, :], n, axis=0)
         dt = 1e-4 * h / amp_u
-        u1, w1 = FFTSolver(grid, fluid, dt, workers=1).step((u, w), None, 0.0)
+        u1, w1 = FFTSolver(grid, fluid, workers=1).step((u, w), None, 0.0, dt)
 
         def vorticity(uu: np.ndarray, ww: np.ndarray, h: float = h) -> np.ndarray:
             return ((uu - np.roll(uu, 1, axis=0)) - (ww - np.roll(ww, 1, axis=1))) / h
@@ -325,7 +326,7 @@ def test_step_matches_dense_reference(kind: str, cells: tuple[int, ...]) -> None
     force = tuple(RHO * U_LID / dt * rng.standard_normal(grid.velocity_shape(c))
                   for c in range(grid.dim))
     reference = dense_step(grid, WATER, dt, velocity, force, U_LID)
-    out = FFTSolver(grid, WATER, dt, workers=1).step(velocity, force, U_LID)
+    out = FFTSolver(grid, WATER, workers=1).step(velocity, force, U_LID, dt)
     scale = max(np.max(np.abs(r)) for r in reference)
     for o, r in zip(out, reference, strict=True):
         assert np.max(np.abs(o - r)) < 1e-11 * scale
@@ -354,7 +355,7 @@ def test_divergence_round_off_every_step(kind: str, cells: tuple[int, ...]) -> N
     lengths = tuple(n * h for n in cells)
     grid = Grid.channel(lengths, cells) if kind == "channel" else Grid.box(lengths, cells)
     dt = 0.25 * h**2 / NU
-    solver = FFTSolver(grid, WATER, dt, workers=1)
+    solver = FFTSolver(grid, WATER, workers=1)
     velocity = tuple(U_LID * rng.standard_normal(grid.velocity_shape(c))
                      for c in range(grid.dim))
     if kind == "channel":
@@ -362,7 +363,7 @@ def test_divergence_round_off_every_step(kind: str, cells: tuple[int, ...]) -> N
     for step in range(5):
         force = tuple(RHO * U_LID / dt * rng.standard_normal(grid.velocity_shape(c))
                       for c in range(grid.dim))
-        velocity = solver.step(velocity, force, U_LID * (1 + 0.1 * step))
+        velocity = solver.step(velocity, force, U_LID * (1 + 0.1 * step), dt)
         scale = max(np.max(np.abs(u)) for u in velocity) / h
         div = np.max(np.abs(solver.divergence(velocity)))
         assert div / scale < 1e-10, (step, div / scale)
@@ -377,8 +378,8 @@ def test_uniform_flow_in_box_stays_uniform(cells: tuple[int, ...]) -> None:
     grid = Grid.box(tuple(n * h for n in cells), cells)
     values = (0.7e-3, -0.4e-3, 0.2e-3)[: grid.dim]
     velocity = tuple(np.full(grid.velocity_shape(c), values[c]) for c in range(grid.dim))
-    solver = FFTSolver(grid, WATER, 0.25 * h**2 / NU, workers=1)
-    out = advance(solver, velocity, 20)
+    solver, dt = FFTSolver(grid, WATER, workers=1), 0.25 * h**2 / NU
+    out = advance(solver, velocity, 20, dt)
     for c in range(grid.dim):
         assert np.max(np.abs(out[c] - values[c])) < 1e-12 * max(map(abs, values))
 
@@ -387,8 +388,8 @@ def test_uniform_flow_in_box_stays_uniform(cells: tuple[int, ...]) -> None:
 def test_channel_at_rest_stays_at_rest(cells: tuple[int, ...]) -> None:
     h = 10e-6
     grid = Grid.channel(tuple(n * h for n in cells), cells)
-    solver = FFTSolver(grid, WATER, 0.25 * h**2 / NU, workers=1)
-    out = advance(solver, grid.zero_velocity(), 10, 0.0)
+    solver, dt = FFTSolver(grid, WATER, workers=1), 0.25 * h**2 / NU
+    out = advance(solver, grid.zero_velocity(), 10, dt, 0.0)
     assert all(np.max(np.abs(u)) == 0.0 for u in out)
 
 
@@ -400,8 +401,8 @@ def test_3d_startup_couette_matches_2d() -> None:
     g3 = Grid.channel((nx * h, ny * h, H), (nx, ny, nz))
     dt = 0.4 * h**2 / NU
     n_steps = 40
-    u2, _ = advance(FFTSolver(g2, WATER, dt, workers=1), g2.zero_velocity(), n_steps, U_LID)
-    u3, v3, w3 = advance(FFTSolver(g3, WATER, dt, workers=1), g3.zero_velocity(), n_steps, U_LID)
+    u2, _ = advance(FFTSolver(g2, WATER, workers=1), g2.zero_velocity(), n_steps, dt, U_LID)
+    u3, v3, w3 = advance(FFTSolver(g3, WATER, workers=1), g3.zero_velocity(), n_steps, dt, U_LID)
     assert np.max(np.abs(u2)) > 0.1 * U_LID  # the flow has started
     assert np.max(np.abs(u3 - u2[:, None, :])) < 1e-12 * U_LID
     assert max(np.max(np.abs(v3)), np.max(np.abs(w3))) < 1e-12 * U_LID

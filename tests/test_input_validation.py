@@ -13,6 +13,7 @@ import framework
 from framework.cli import one_line
 from framework.config import ConfigWarning, resolve
 from framework.errors import ConfigError
+from framework.registry import default_registry
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 
@@ -47,7 +48,6 @@ CASES = [
     (["+scene.bodies.floc.shape.side=1"], "allowed here: kind, center, radius"),
     (["spring.G=soft"], "spring.G"),
     (["seed=-3"], "seed=-3"),
-    (["output.snapshot_interval=-1"], "output.snapshot_interval"),
     (["spring.name=plastic"], "unknown spring 'plastic'; known spring names: hookean"),
     (["scene.bodies.floc.shape.kind=hexagon"], "known shape names:"),
 ]
@@ -56,10 +56,24 @@ CASES = [
 @pytest.mark.parametrize("overrides, message", CASES, ids=[" ".join(c[0]) for c in CASES])
 def test_each_bad_setting_gives_one_line_naming_it(overrides, message):
     with pytest.raises(ConfigError) as info:
-        resolve(framework.compose(["scene=conceptual", *overrides]))
+        resolve(framework.compose(["scene=conceptual", *overrides]), default_registry())
     text = str(info.value)
     assert message in text
     assert "\n" not in text
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["observers.snapshots.interval=-1"], "observers.snapshots: interval=-1.0: must be >= 0"),
+    (["observers.metrics.every=-2"], "observers.metrics: interval=0.0 and every=-2"),
+    (["+observers.snapshots.colour=1"], "observers.snapshots.colour: unknown setting"),
+    (["spring.G=-1"], "spring: hookean stiffness must be positive"),
+])
+def test_settings_a_plugin_refuses_give_one_line_naming_them(overrides, message):
+    """Checked where the plugin is built, before the first step."""
+    with pytest.raises(ConfigError) as info:
+        framework.run(framework.compose(["scene=conceptual", "duration=0.001", *overrides]),
+                      progress=False)
+    assert message in str(info.value) and "\n" not in str(info.value)
 
 
 def test_unknown_group_option_lists_the_known_ones():
@@ -71,9 +85,9 @@ def test_unknown_group_option_lists_the_known_ones():
 
 def test_grey_zone_and_unused_settings_warn():
     with pytest.warns(ConfigWarning, match="lets some fluid through"):
-        resolve(framework.compose(["scene.network.d0=10e-6"]))
+        resolve(framework.compose(["scene.network.d0=10e-6"]), default_registry())
     with pytest.warns(ConfigWarning, match="spring.G=5.0 is unused"):
-        resolve(framework.compose(["scene=couette", "spring.G=5"]))
+        resolve(framework.compose(["scene=couette", "spring.G=5"]), default_registry())
 
 
 @pytest.mark.parametrize("args, text", [

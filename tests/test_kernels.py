@@ -35,7 +35,7 @@ SHIFTS = np.concatenate([[0.0, 0.5, 0.25, 1.0 - 2.0**-52],
 
 
 def _kernel(name):
-    return registry.get("kernel", name)
+    return registry.get("kernel", name)()
 
 
 def _samples(kernel):
@@ -170,7 +170,7 @@ def test_peskin3_reference_values():
 def test_fast_weights_equal_phi_on_the_stencil(name):
     """A kernel's optional ``weights`` fast path gives phi at the stencil nodes, whose first
     node is floor(xi - support/2) + 1 (the generic rule of framework.ib)."""
-    kernel = registry.get("kernel", name)
+    kernel = registry.get("kernel", name)()
     if not hasattr(kernel, "weights"):
         pytest.skip(f"{name} has no fast path")
     xi = np.concatenate([np.random.default_rng(3).uniform(-50.0, 50.0, 2000),

@@ -16,7 +16,7 @@ from framework import registry
 from framework.calibration import slab_modulus
 from framework.grid import Grid
 from framework.network import (
-    Body,
+    LatticeBody,
     NetworkParams,
     build_network,
     link_forces,
@@ -31,17 +31,19 @@ LX = GRID.lengths[0]
 
 
 def _rect(lower, upper):
-    return make_shape({"kind": "rectangle", "lower": list(lower), "upper": list(upper)}, 2)
+    return make_shape({"kind": "rectangle", "lower": list(lower), "upper": list(upper)}, GRID,
+                      registry.default_registry())
 
 
 def _disk(center, radius):
-    return make_shape({"kind": "disk", "center": list(center), "radius": radius}, 2)
+    return make_shape({"kind": "disk", "center": list(center), "radius": radius}, GRID,
+                      registry.default_registry())
 
 
 def _scene():
     """An attached colony on the floor and a free floc, as in the paper's Fig. 2."""
-    return [Body("colony", _rect([5.0, 0.0], [15.0, 6.0]), attached=True),
-            Body("floc", _disk([28.0, 12.0], 4.0), attached=False)]
+    return [LatticeBody("colony", _rect([5.0, 0.0], [15.0, 6.0]), attached=True),
+            LatticeBody("floc", _disk([28.0, 12.0], 4.0), attached=False)]
 
 
 def _build(bodies, seed=0, **params):
@@ -92,10 +94,8 @@ def test_rest_lengths_are_initial_distances_and_tensions_vanish():
     net = build_network(_scene(), params, GRID, np.random.default_rng(3))
     assert net.rest.size > 100 and net.n_anchor_links > 0
     np.testing.assert_allclose(net.rest, _min_image_lengths(net), rtol=TOL, atol=0)
-    np.testing.assert_array_equal(net.initial_rest, net.rest)
-    assert net.alive.all()
     law = registry.get("spring", "hookean")(2, params, G=1.0)
-    _, length = link_geometry(net, GRID)
+    _, length = link_geometry(net.points, net, GRID)
     tension = law.tension(length, net.rest)
     assert np.all(np.abs(tension) <= TOL * law.kappa)
     # and a stretched link does carry tension (the law is not identically zero)
@@ -111,10 +111,10 @@ def test_all_links_within_cutoff():
 # --- link forces -------------------------------------------------------------------------------
 def _displaced_forces(net, rng, scale=0.3):
     net.positions[...] += rng.uniform(-scale, scale, net.positions.shape)
-    vec, length = link_geometry(net, GRID)
+    vec, length = link_geometry(net.points, net, GRID)
     tension = 2.0 * (length - net.rest)  # Hookean, kappa = 2: any tension field will do
     links = np.arange(net.link_i.size)
-    return vec, length, tension, link_forces(net, GRID, links, vec, length, tension)
+    return vec, length, tension, link_forces(net.points, net, links, vec, length, tension)
 
 
 def test_newtons_third_law_whole_network():
@@ -137,7 +137,7 @@ def test_newtons_third_law_free_body():
     floc = net.body == 1
     np.testing.assert_allclose(forces[: net.n_particles][floc].sum(axis=0), 0.0, rtol=0,
                                atol=TOL * np.abs(tension).sum())
-    alone = _build([Body("floc", _disk([28.0, 12.0], 4.0), attached=False)], seed=2)
+    alone = _build([LatticeBody("floc", _disk([28.0, 12.0], 4.0), attached=False)], seed=2)
     assert alone.points.shape[0] == alone.n_particles  # no anchors at all
     _, _, tension, forces = _displaced_forces(alone, rng)
     np.testing.assert_allclose(forces.sum(axis=0), 0.0, rtol=0,
@@ -150,7 +150,7 @@ def test_single_link_forces_equal_and_opposite():
     vec, length, tension, _ = _displaced_forces(net, rng)
     for link in rng.choice(net.link_i.size, 25, replace=False):
         sel = np.array([link])
-        f = link_forces(net, GRID, sel, vec[sel], length[sel], tension[sel])
+        f = link_forces(net.points, net, sel, vec[sel], length[sel], tension[sel])
         i, j = net.link_i[link], net.link_j[link]
         others = np.ones(net.points.shape[0], dtype=bool)
         others[[i, j]] = False
@@ -164,7 +164,7 @@ def test_single_link_forces_equal_and_opposite():
 
 def test_stretched_link_pulls_its_ends_together():
     """Two particles x = 10 and 11 on the first row (z = sqrt(3)/4), one link of rest 1."""
-    body = Body("pair", _rect([9.9, 0.3], [11.1, 0.6]), attached=False)
+    body = LatticeBody("pair", _rect([9.9, 0.3], [11.1, 0.6]), attached=False)
     net = _build([body], perturbation=0.0, cutoff=1.1)
     assert net.n_particles == 2 and net.link_i.size == 1
     np.testing.assert_allclose(net.rest, 1.0, rtol=TOL)
@@ -174,21 +174,21 @@ def test_stretched_link_pulls_its_ends_together():
                                                              cutoff=1.1), G=1.0)
     for dx, sign in ((0.5, 1.0), (-0.3, -1.0)):  # stretched, then compressed
         net.points[right, 0] = 11.0 + dx
-        vec, length = link_geometry(net, GRID)
+        vec, length = link_geometry(net.points, net, GRID)
         tension = law.tension(length, net.rest)
         assert np.sign(tension[0]) == sign
-        f = link_forces(net, GRID, np.array([0]), vec, length, tension)
+        f = link_forces(net.points, net, np.array([0]), vec, length, tension)
         assert sign * f[left, 0] > 0 and sign * f[right, 0] < 0  # stretched: towards each other
         np.testing.assert_allclose(f[:, 1], 0.0, atol=TOL)
         np.testing.assert_allclose(abs(f[left, 0]), law.kappa * abs(dx), rtol=1e-12)
 
 
 def test_coincident_particles_exert_no_force():
-    body = Body("pair", _rect([9.9, 0.3], [11.1, 0.6]), attached=False)
+    body = LatticeBody("pair", _rect([9.9, 0.3], [11.1, 0.6]), attached=False)
     net = _build([body], perturbation=0.0, cutoff=1.1)
     net.points[1] = net.points[0]
-    vec, length = link_geometry(net, GRID)
-    f = link_forces(net, GRID, np.array([0]), vec, length, np.array([-1.0]))
+    vec, length = link_geometry(net.points, net, GRID)
+    f = link_forces(net.points, net, np.array([0]), vec, length, np.array([-1.0]))
     assert np.all(np.isfinite(f)) and np.all(f == 0.0)
 
 
@@ -196,9 +196,9 @@ def test_coincident_particles_exert_no_force():
 @pytest.mark.parametrize("cutoff", [1.1, 1.8])
 def test_floc_straddling_the_seam(cutoff):
     """A disk centred on x = 0 and the same disk moved by 20 d0 have the same links."""
-    seam = _build([Body("floc", _disk([0.0, 10.2], 4.3), attached=False)], perturbation=0.0,
+    seam = _build([LatticeBody("floc", _disk([0.0, 10.2], 4.3), attached=False)], perturbation=0.0,
                   cutoff=cutoff)
-    middle = _build([Body("floc", _disk([20.0, 10.2], 4.3), attached=False)],
+    middle = _build([LatticeBody("floc", _disk([20.0, 10.2], 4.3), attached=False)],
                     perturbation=0.0, cutoff=cutoff)
     x = seam.positions[:, 0]
     assert x.min() < -3.0 and x.max() > 3.0  # it really straddles the seam
@@ -216,9 +216,9 @@ def test_floc_straddling_the_seam(cutoff):
 def test_perturbed_floc_shifted_by_whole_cells_is_the_same_network():
     """With the same seed the perturbed seam floc is the middle floc shifted by 20 d0: the
     lattice and the random draws coincide, so only the pair search across the seam differs."""
-    seam = _build([Body("floc", _disk([0.0, 10.0], 4.0), attached=False)], seed=5,
+    seam = _build([LatticeBody("floc", _disk([0.0, 10.0], 4.0), attached=False)], seed=5,
                   perturbation=0.8, cutoff=1.7)
-    middle = _build([Body("floc", _disk([20.0, 10.0], 4.0), attached=False)], seed=5,
+    middle = _build([LatticeBody("floc", _disk([20.0, 10.0], 4.0), attached=False)], seed=5,
                     perturbation=0.8, cutoff=1.7)
     assert seam.n_particles == middle.n_particles
     np.testing.assert_allclose(seam.positions + [20.0, 0.0], middle.positions, rtol=0,
@@ -231,12 +231,12 @@ def test_perturbed_floc_shifted_by_whole_cells_is_the_same_network():
 
 def test_wrapped_positions_give_the_same_link_lengths():
     """Minimum image in link_geometry: wrapping positions into [0, Lx) changes no length."""
-    net = _build([Body("floc", _disk([0.0, 10.0], 4.0), attached=False)], seed=5)
-    _, before = link_geometry(net, GRID)
+    net = _build([LatticeBody("floc", _disk([0.0, 10.0], 4.0), attached=False)], seed=5)
+    _, before = link_geometry(net.points, net, GRID)
     net.positions[:, 0] %= LX
     jumps = np.abs(net.points[net.link_j, 0] - net.points[net.link_i, 0]) > LX / 2
     assert jumps.any()  # some links now span the seam in stored coordinates
-    _, after = link_geometry(net, GRID)
+    _, after = link_geometry(net.points, net, GRID)
     np.testing.assert_allclose(after, before, rtol=1e-12)  # positions ~ Lx: shift round-off
     np.testing.assert_allclose(after, net.rest, rtol=1e-12)
 
@@ -247,7 +247,7 @@ def test_layer_spanning_the_period_links_across_the_seam():
     every rest length is d0 -- links across x = 0 = Lx included."""
     rows = 6
     top = rows * SQ3 / 2.0 - 0.1  # rows j = 0..rows-1
-    net = _build([Body("layer", _rect([0.0, 0.0], [LX - 0.25, top]), attached=False)],
+    net = _build([LatticeBody("layer", _rect([0.0, 0.0], [LX - 0.25, top]), attached=False)],
                  perturbation=0.0, cutoff=1.1)
     assert net.n_particles == rows * int(LX)
     np.testing.assert_allclose(net.rest, 1.0, rtol=TOL)
@@ -262,7 +262,7 @@ def test_layer_spanning_the_period_links_across_the_seam():
 # --- anchors -----------------------------------------------------------------------------------
 @pytest.mark.parametrize("perturbation", [0.0, 0.8])
 def test_attached_rectangle_has_anchor_links(perturbation):
-    net = _build([Body("colony", _rect([5.0, 0.0], [15.0, 6.0]), attached=True)], seed=1,
+    net = _build([LatticeBody("colony", _rect([5.0, 0.0], [15.0, 6.0]), attached=True)], seed=1,
                  perturbation=perturbation, cutoff=1.7)
     n = net.n_particles
     anchors = net.link_j >= n
@@ -276,8 +276,8 @@ def test_attached_rectangle_has_anchor_links(perturbation):
 
 
 def test_two_attached_bodies_each_anchor_under_their_own_footprint():
-    bodies = [Body("left", _rect([3.0, 0.0], [9.0, 4.0]), attached=True),
-              Body("right", _rect([22.0, 0.0], [30.0, 5.0]), attached=True)]
+    bodies = [LatticeBody("left", _rect([3.0, 0.0], [9.0, 4.0]), attached=True),
+              LatticeBody("right", _rect([22.0, 0.0], [30.0, 5.0]), attached=True)]
     net = _build(bodies, seed=3, perturbation=0.8, cutoff=1.7)
     anchors = net.link_j >= net.n_particles
     lengths = _min_image_lengths(net)
@@ -292,7 +292,7 @@ def test_two_attached_bodies_each_anchor_under_their_own_footprint():
 
 
 def test_free_disk_has_no_anchors():
-    net = _build([Body("floc", _disk([20.0, 10.0], 4.0), attached=False)], seed=1)
+    net = _build([LatticeBody("floc", _disk([20.0, 10.0], 4.0), attached=False)], seed=1)
     assert net.n_anchor_links == 0
     assert net.points.shape[0] == net.n_particles
     assert np.all(net.link_j < net.n_particles)
@@ -304,7 +304,7 @@ LOWER, UPPER = np.array([3.2, 1.1]), np.array([17.7, 9.3])  # no node on the bou
 
 def test_unperturbed_rectangle_fills_the_triangular_lattice():
     expected = _triangular_nodes(LOWER, UPPER)
-    net = _build([Body("block", _rect(LOWER, UPPER), attached=False)], perturbation=0.0,
+    net = _build([LatticeBody("block", _rect(LOWER, UPPER), attached=False)], perturbation=0.0,
                  cutoff=1.1)
     assert net.n_particles == expected.shape[0]
     np.testing.assert_allclose(_sorted_rows(net.positions), _sorted_rows(expected), rtol=0,
@@ -314,7 +314,7 @@ def test_unperturbed_rectangle_fills_the_triangular_lattice():
 def test_unperturbed_lattice_has_six_neighbours_inside():
     """Cutoff 1.1: links are exactly the nearest-neighbour bonds of the lattice, so a node's
     degree is the number of its six lattice neighbours that lie in the rectangle."""
-    net = _build([Body("block", _rect(LOWER, UPPER), attached=False)], perturbation=0.0,
+    net = _build([LatticeBody("block", _rect(LOWER, UPPER), attached=False)], perturbation=0.0,
                  cutoff=1.1)
     np.testing.assert_allclose(net.rest, 1.0, rtol=TOL)
     degree = np.bincount(np.concatenate([net.link_i, net.link_j]), minlength=net.n_particles)
@@ -343,8 +343,9 @@ def test_unperturbed_fcc_lattice_has_twelve_neighbours_inside():
     (+-1, +-1, 0)/sqrt 2 d0 and permutations; cutoff 1.1 links exactly those."""
     grid = Grid.channel((12.0, 12.0, 12.0), (12, 12, 12))
     lower, upper = np.array([2.1, 2.3, 0.2]), np.array([8.9, 8.7, 7.9])
-    shape = make_shape({"kind": "rectangle", "lower": list(lower), "upper": list(upper)}, 3)
-    net = build_network([Body("block", shape, attached=False)],
+    shape = make_shape({"kind": "rectangle", "lower": list(lower), "upper": list(upper)}, grid,
+                       registry.default_registry())
+    net = build_network([LatticeBody("block", shape, attached=False)],
                         NetworkParams(d0=1.0, perturbation=0.0, cutoff=1.1), grid,
                         np.random.default_rng(0))
     np.testing.assert_allclose(net.rest, 1.0, rtol=TOL)

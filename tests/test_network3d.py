@@ -24,20 +24,22 @@ import scipy.sparse.linalg as spla
 from framework.calibration import slab_modulus, stiffness_matrix
 from framework.grid import Grid
 from framework.network import (
-    Body,
+    LatticeBody,
     NetworkParams,
     build_network,
     link_forces,
     link_geometry,
     make_shape,
 )
+from framework.registry import default_registry
 
 TOL = 1e-12  # O(10) lengths: round-off only
 SQ2 = np.sqrt(2.0)
 
 
 def _shape(kind, **params):
-    return make_shape({"kind": kind, **params}, 3)
+    return make_shape({"kind": kind, **params}, Grid.channel((1.0, 1.0, 1.0), (4, 4, 4)),
+                      default_registry())
 
 
 def _fcc_nodes(lower, upper, a):
@@ -57,7 +59,7 @@ def _sorted_rows(a):
 def test_unperturbed_block_fills_the_fcc_lattice():
     grid = Grid.channel((16.0, 16.0, 16.0), (16, 16, 16))
     lower, upper = np.array([2.1, 3.3, 0.4]), np.array([9.7, 8.2, 7.9])  # no node on a face
-    net = build_network([Body("block", _shape("rectangle", lower=list(lower),
+    net = build_network([LatticeBody("block", _shape("rectangle", lower=list(lower),
                                               upper=list(upper)), attached=False)],
                         NetworkParams(d0=1.0, perturbation=0.0, cutoff=1.1), grid,
                         np.random.default_rng(0))
@@ -72,7 +74,7 @@ def test_attached_3d_block_anchors_on_the_floor():
     rest length is the distance computed here; anchor links stay within the cutoff."""
     grid = Grid.channel((12.0, 12.0, 12.0), (12, 12, 12))
     cutoff = 1.8
-    net = build_network([Body("colony", _shape("rectangle", lower=[3.0, 2.0, 0.0],
+    net = build_network([LatticeBody("colony", _shape("rectangle", lower=[3.0, 2.0, 0.0],
                                                upper=[8.0, 9.0, 5.0]), attached=True)],
                         NetworkParams(d0=1.0, perturbation=0.8, cutoff=cutoff), grid,
                         np.random.default_rng(4))
@@ -95,7 +97,7 @@ def test_newtons_third_law_3d_floc_on_the_corner_seam():
     minimum image keeps every length equal to its rest length (a stress-free start), and
     displaced particles exert internal forces that sum to zero."""
     grid = Grid.channel((14.0, 14.0, 14.0), (14, 14, 14))
-    net = build_network([Body("floc", _shape("sphere", center=[0.0, 0.0, 7.0], radius=3.2),
+    net = build_network([LatticeBody("floc", _shape("sphere", center=[0.0, 0.0, 7.0], radius=3.2),
                               attached=False)], NetworkParams(d0=1.0), grid,
                         np.random.default_rng(9))
     assert net.positions[:, 0].min() < -2 and net.positions[:, 0].max() > 2
@@ -103,14 +105,14 @@ def test_newtons_third_law_3d_floc_on_the_corner_seam():
     for d in (0, 1):
         jumps = np.abs(net.points[net.link_j, d] - net.points[net.link_i, d]) > 7.0
         assert jumps.any()
-    _, wrapped = link_geometry(net, grid)
+    _, wrapped = link_geometry(net.points, net, grid)
     np.testing.assert_allclose(wrapped, net.rest, rtol=1e-12)  # positions ~14: shift round-off
     rng = np.random.default_rng(3)
     net.positions[...] += rng.uniform(-0.3, 0.3, net.positions.shape)
-    vec, length = link_geometry(net, grid)
+    vec, length = link_geometry(net.points, net, grid)
     tension = 2.0 * (length - net.rest)
     assert np.max(length) < 3.0  # no link spans the box: the minimum image is in use
-    forces = link_forces(net, grid, np.arange(length.size), vec, length, tension)
+    forces = link_forces(net.points, net, np.arange(length.size), vec, length, tension)
     assert np.abs(forces).max() > 1e-3
     np.testing.assert_allclose(forces.sum(axis=0), 0.0, atol=TOL * np.abs(tension).sum())
 
@@ -123,9 +125,9 @@ def test_perturbed_3d_floc_shifted_by_lattice_periods_is_the_same_network():
     shift = np.array([5.0 * SQ2, 4.0 * SQ2, 0.0])
     params = NetworkParams(d0=1.0, perturbation=0.8, cutoff=1.8)
     centre = np.array([14.2, 13.9, 7.0]) - shift
-    middle = build_network([Body("floc", _shape("sphere", center=list(centre), radius=3.2),
+    middle = build_network([LatticeBody("floc", _shape("sphere", center=list(centre), radius=3.2),
                                  attached=False)], params, grid, np.random.default_rng(5))
-    seam = build_network([Body("floc", _shape("sphere", center=list(centre + shift),
+    seam = build_network([LatticeBody("floc", _shape("sphere", center=list(centre + shift),
                                               radius=3.2), attached=False)],
                          params, grid, np.random.default_rng(5))
     for d in (0, 1):  # the shifted floc straddles both seams
@@ -148,7 +150,7 @@ def _commensurate_slab_modulus(d0, edges, height, cutoff):
     a = SQ2 * d0
     nz = int(np.ceil((height + 8.0 * d0) / (0.5 * a)))
     grid = Grid.channel((edges * a, edges * a, nz * 0.5 * a), (2 * edges, 2 * edges, nz))
-    net = build_network([Body("slab", _shape("rectangle", lower=[0.0, 0.0, 0.0],
+    net = build_network([LatticeBody("slab", _shape("rectangle", lower=[0.0, 0.0, 0.0],
                                              upper=[edges * a, edges * a, height]),
                               attached=True)],
                         NetworkParams(d0=d0, perturbation=0.0, cutoff=cutoff), grid,

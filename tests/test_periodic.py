@@ -34,7 +34,7 @@ SHIFT_CELLS_3D = 8
 
 def _overrides_2d(center_x: float, extra: tuple[str, ...] = ()) -> list[str]:
     return ["scene=floc_shear", f"scene.bodies.floc.shape.center=[{center_x},50.0e-6]",
-            "output.progress=false", "output.figure=false", *extra]
+            "observers.progress=false", "observers.figure=false", *extra]
 
 
 def _overrides_3d(center_xy: tuple[float, float], extra: tuple[str, ...] = (),
@@ -48,8 +48,8 @@ def _overrides_3d(center_xy: tuple[float, float], extra: tuple[str, ...] = (),
             f"scene.domain.H={H3}", f"scene.domain.Nx={nx}", "scene.domain.Ny=16",
             "scene.domain.Nz=16", f"scene.network.d0={SQ2 * H_CELL}", "dt=5e-4",
             f"scene.bodies.floc.shape.center=[{cx},{cy},25.0e-6]",
-            "scene.bodies.floc.shape.radius=10.0e-6", "output.progress=false",
-            "output.figure=false", *extra]
+            "scene.bodies.floc.shape.radius=10.0e-6", "observers.progress=false",
+            "observers.figure=false", *extra]
 
 
 def _run(overrides: list[str]):
@@ -69,13 +69,13 @@ def test_shift_by_whole_cells_gives_the_same_run_shifted(dim: int, solver: str) 
     1e-15 m and 1e-14 m/s are ten orders below what the floc does to the flow (checked)."""
     if dim == 2:
         shift = np.array([SHIFT_CELLS_2D * LX2 / 64, 0.0])
-        extra = ("duration=0.01", "output.snapshot_interval=0.01", f"solver={solver}")
+        extra = ("duration=0.01", "observers.snapshots.interval=0.01", f"solver={solver}")
         base = _run(_overrides_2d(100e-6, extra))
         moved = _run(_overrides_2d(100e-6 + shift[0], extra))
         rolls = {"x": SHIFT_CELLS_2D}
     else:
         shift = np.array([SHIFT_CELLS_3D * H_CELL, SHIFT_CELLS_3D * H_CELL, 0.0])
-        extra = ("duration=0.02", "output.snapshot_interval=0.02", f"solver={solver}")
+        extra = ("duration=0.02", "observers.snapshots.interval=0.02", f"solver={solver}")
         base = _run(_overrides_3d((25e-6, 25e-6), extra))
         moved = _run(_overrides_3d((25e-6 + shift[0], 25e-6 + shift[1]), extra))
         rolls = {"x": SHIFT_CELLS_3D, "y": SHIFT_CELLS_3D}
@@ -118,7 +118,7 @@ def test_floc_crossing_the_seam_stays_intact(dim: int) -> None:
     if dim == 2:
         # centre at Lx - 5 um, local speed U z / H = 0.5 mm/s: all 130 particles are past
         # x = Lx after 0.06 s (radius 15 um, perturbation up to 1.4 d0)
-        extra = ("duration=0.06", "output.snapshot_interval=0.01", "dt=5e-4")
+        extra = ("duration=0.06", "observers.snapshots.interval=0.01", "dt=5e-4")
         seam = _run(_overrides_2d(LX2 - 5e-6, extra))
         middle = _run(_overrides_2d(LX2 - 5e-6 - SHIFT_CELLS_2D * LX2 / 64, extra))
         length = LX2
@@ -126,7 +126,7 @@ def test_floc_crossing_the_seam_stays_intact(dim: int) -> None:
         # Lx = 100 um (32 cells); centre at (Lx - 2.5 um, Ly), local speed 0.5 mm/s: across
         # x = Lx after 0.04 s.  The reference floc, 16 cells (8 cube edges) back in x and 8 in
         # y, ends at x < 80 um and spans 15 < y < 35 um: it never meets a seam
-        extra = ("duration=0.04", "output.snapshot_interval=0.01")
+        extra = ("duration=0.04", "observers.snapshots.interval=0.01")
         length = 32 * H_CELL
         seam = _run(_overrides_3d((length - 2.5e-6, H3), extra, nx=32))
         shifted = (length - 2.5e-6 - 16 * H_CELL, H3 - SHIFT_CELLS_3D * H_CELL)
@@ -202,8 +202,8 @@ def test_3d_startup_couette_through_the_api() -> None:
     cfg = framework.compose([
         "scene=couette3d", f"scene.domain.Lx={4 * h}", f"scene.domain.Ly={4 * h}",
         "scene.domain.Nx=4", "scene.domain.Ny=4", f"scene.domain.Nz={nz}", f"dt={dt}",
-        f"duration={t_end}", f"output.snapshot_interval={t_end}", "output.progress=false",
-        "output.figure=false", "solver=fft"])
+        f"duration={t_end}", f"observers.snapshots.interval={t_end}", "observers.progress=false",
+        "observers.figure=false", "solver=fft"])
     ds = framework.run(cfg)
     assert ds.attrs["dimensions"] == 3 and ds.attrs["steps"] == n_steps
     assert ds.velocity_y.dims == ("snapshot_time", "z", "y", "x")
@@ -243,8 +243,8 @@ def test_solvers_agree_on_a_floc_within_their_time_error() -> None:
 
     def velocity(solver: str, step: float) -> np.ndarray:
         ds = _run(["scene=floc_shear", "scene.initial_flow=rest", "duration=2e-3",
-                   f"dt={step}", "output.snapshot_interval=2e-3", f"solver={solver}",
-                   "output.progress=false", "output.figure=false"])
+                   f"dt={step}", "observers.snapshots.interval=2e-3", f"solver={solver}",
+                   "observers.progress=false", "observers.figure=false"])
         return np.concatenate([ds[f"velocity_{c}"].values[-1].ravel() for c in "xz"])
 
     fft = [velocity("fft", dt / 2**i) for i in range(2)]

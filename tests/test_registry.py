@@ -53,7 +53,7 @@ def test_available_lists_every_family_and_the_builtins():
 def test_get_returns_the_builtin_implementations():
     assert registry.get("kernel", "peskin4").support == 4
     assert registry.get("kernel", "peskin3").support == 3
-    assert registry.get("breakage", "none")().breaks_links is False
+    assert registry.get("breakage", "none")(None, None).breaks_links is False
 
 
 @pytest.mark.parametrize("family", list(FAMILIES))

@@ -18,8 +18,8 @@ from framework.output import write_atomic
 from framework.simulation import Simulation
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
-RUN = ["scene=floc_shear", "duration=0.2", "output.checkpoint_interval=0.02",
-       "output.snapshot_interval=0.05", "output.figure=false", "output.progress=false"]
+RUN = ["scene=floc_shear", "duration=0.2", "observers.checkpoint.interval=0.02",
+       "observers.snapshots.interval=0.05", "observers.figure=false", "observers.progress=false"]
 #: attributes that record how a run was carried out, not what it computed
 PROVENANCE = ("history", "wall_clock_seconds", "resumed")
 
@@ -59,14 +59,14 @@ def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
 
 def _interrupt_at(monkeypatch, step: int) -> None:
     """Make the loop raise KeyboardInterrupt (Ctrl-C) when it reaches ``step``."""
-    original = Simulation.step
+    original = Simulation.advance
 
     def interrupted(self):
-        if self.step_count == step:
+        if self.state.step == step:
             raise KeyboardInterrupt
-        original(self)
+        return original(self)
 
-    monkeypatch.setattr(Simulation, "step", interrupted)
+    monkeypatch.setattr(Simulation, "advance", interrupted)
 
 
 def test_ctrl_c_writes_an_incomplete_result_and_a_checkpoint_that_resumes(tmp_path,
@@ -112,7 +112,7 @@ def test_a_failed_write_leaves_the_previous_file(tmp_path, monkeypatch):
 
 def test_sweep_records_failures_goes_on_and_skips_complete_runs(tmp_path):
     # job 0 is fine, job 1 goes unstable (stiff springs at a large dt)
-    args = [CLI, "--multirun", "scene=floc_shear", "duration=0.02", "output.figure=false",
+    args = [CLI, "--multirun", "scene=floc_shear", "duration=0.02", "observers.figure=false",
             "spring.G=1,10000", "hydra.sweep.dir=sweep"]
     first = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert first.returncode != 0

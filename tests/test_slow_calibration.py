@@ -23,7 +23,7 @@ def test_immersed_coefficient_of_the_default_network():
         cfg = framework.compose([
             "scene=shear_layer", f"seed={seed}", "duration=0.25", f"spring.k_over_d0={kappa}",
             "scene.domain.Lx=400e-6", "scene.domain.Nx=160",
-            "scene.bodies.layer.shape.upper=[400e-6,40e-6]", "output.snapshot_interval=0.25",
+            "scene.bodies.layer.shape.upper=[400e-6,40e-6]", "observers.snapshots.interval=0.25",
             "breakage=none"])
         ds = framework.run(cfg, progress=False)
         values.append(layer_modulus(ds, 40e-6)["G"] / kappa)
@@ -36,6 +36,6 @@ def test_attached_3d_layer_shear_modulus_matches_the_requested_one():
     # An FCC layer of 6400 particles; realisations scatter by ~1 % and the strain is within ~1 %
     # of steady at 0.3 s.  A seed the 3D constant was not measured with; 10 % as in 2D.
     cfg = framework.compose(["scene=shear_layer3d", "seed=5", "spring.G=1.0",
-                             "output.snapshot_interval=0.3"])
+                             "observers.snapshots.interval=0.3"])
     ds = framework.run(cfg, progress=False)
     assert layer_modulus(ds, 40e-6)["G"] == pytest.approx(1.0, rel=0.10)

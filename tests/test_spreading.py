@@ -92,7 +92,7 @@ def test_adjoint(grid_name, kernel_name):
     grid = GRIDS[grid_name]
     rng = np.random.default_rng(11)
     x = _positions(grid, rng)
-    op = SpreadingOperator(grid, registry.get("kernel", kernel_name), x)
+    op = SpreadingOperator(grid, registry.get("kernel", kernel_name)(), x)
     for _ in range(5):
         velocity = _random_velocity(grid, rng)
         forces = rng.standard_normal(x.shape)
@@ -106,7 +106,7 @@ def test_adjoint_particle_by_particle_near_walls(kernel_name):
     grid = CHANNEL_2D
     rng = np.random.default_rng(5)
     x = _channel_positions(grid, rng, n_bulk=0)
-    kernel = registry.get("kernel", kernel_name)
+    kernel = registry.get("kernel", kernel_name)()
     velocity = _random_velocity(grid, rng)
     for p in range(x.shape[0]):
         op = SpreadingOperator(grid, kernel, x[p:p + 1])
@@ -121,7 +121,7 @@ def test_spread_leaves_wall_faces_empty(grid_name):
     grid = GRIDS[grid_name]
     rng = np.random.default_rng(3)
     x = _channel_positions(grid, rng)
-    op = SpreadingOperator(grid, registry.get("kernel", "peskin4"), x)
+    op = SpreadingOperator(grid, registry.get("kernel", "peskin4")(), x)
     w = op.spread(rng.standard_normal(x.shape))[-1]
     assert np.all(w[0] == 0.0) and np.all(w[-1] == 0.0)
     assert np.abs(w[1:-1]).max() > 0.0
@@ -133,7 +133,7 @@ def test_spread_leaves_wall_faces_empty(grid_name):
 def test_interpolating_a_constant_gives_the_constant(grid_name, kernel_name):
     grid = GRIDS[grid_name]
     x = _box_positions(grid, np.random.default_rng(2), 200)
-    op = SpreadingOperator(grid, registry.get("kernel", kernel_name), x)
+    op = SpreadingOperator(grid, registry.get("kernel", kernel_name)(), x)
     ones = tuple(np.ones(grid.velocity_shape(c)) for c in range(grid.dim))
     np.testing.assert_allclose(op.interpolate(ones), 1.0, rtol=0, atol=REL)
 
@@ -148,7 +148,7 @@ def test_couette_profile_interpolated_exactly(grid_name, kernel_name):
     x = _channel_positions(grid, rng)
     x = np.vstack([x, np.column_stack([rng.uniform(0, 1, (200, grid.dim - 1)),
                                        np.linspace(0.0, H, 200)])])
-    op = SpreadingOperator(grid, registry.get("kernel", kernel_name), x)
+    op = SpreadingOperator(grid, registry.get("kernel", kernel_name)(), x)
     velocity = list(grid.zero_velocity())
     z = grid.coordinates(grid.dim - 1, 0.5)
     velocity[0] = np.broadcast_to((U * z / H).reshape((-1,) + (1,) * (grid.dim - 1)),
@@ -173,7 +173,7 @@ def test_particles_on_walls_move_with_the_walls(grid_name, kernel_name):
     tangential = rng.uniform(0.0, 1.0, (2 * n, grid.dim - 1))
     z = np.concatenate([np.zeros(n), np.full(n, H)])
     x = np.column_stack([tangential, z])
-    op = SpreadingOperator(grid, registry.get("kernel", kernel_name), x)
+    op = SpreadingOperator(grid, registry.get("kernel", kernel_name)(), x)
     velocity = _random_velocity(grid, rng)
     got = op.interpolate(velocity, lid_velocity=U)
     expected = np.zeros_like(got)
@@ -189,7 +189,7 @@ def test_total_force_conserved_in_box(grid_name, kernel_name):
     rng = np.random.default_rng(4)
     x = _box_positions(grid, rng)
     forces = rng.standard_normal(x.shape)
-    op = SpreadingOperator(grid, registry.get("kernel", kernel_name), x)
+    op = SpreadingOperator(grid, registry.get("kernel", kernel_name)(), x)
     totals = np.array([grid.cell_volume * f.sum() for f in op.spread(forces)])
     np.testing.assert_allclose(totals, forces.sum(axis=0), rtol=0,
                                atol=REL * np.abs(forces).sum())
@@ -199,7 +199,7 @@ def test_total_force_conserved_in_box(grid_name, kernel_name):
 @pytest.mark.parametrize("grid_name", ["channel2d", "channel3d"])
 def test_total_force_conserved_away_from_walls(grid_name, kernel_name):
     grid = GRIDS[grid_name]
-    kernel = registry.get("kernel", kernel_name)
+    kernel = registry.get("kernel", kernel_name)()
     rng = np.random.default_rng(6)
     H, h = grid.lengths[-1], grid.h
     margin = (0.5 * kernel.support + 0.5) * h  # no stencil node of u or w reaches a wall
@@ -240,7 +240,7 @@ def test_total_force_near_walls(grid_name, kernel_name):
     """h^dim sum_grid (S F)_c = F_c * (interior mass - ghost mass) per particle; the rest of
     the force is taken up by the wall."""
     grid = GRIDS[grid_name]
-    kernel = registry.get("kernel", kernel_name)
+    kernel = registry.get("kernel", kernel_name)()
     rng = np.random.default_rng(7)
     x = _channel_positions(grid, rng, n_bulk=10)
     nz = grid.cells[-1]
@@ -260,7 +260,7 @@ def test_force_on_a_wall_goes_to_the_wall(kernel_name):
     """A particle exactly on the floor or the ceiling spreads zero net force into the fluid:
     a symmetric kernel puts equal mass on each node and its mirror ghost."""
     grid = CHANNEL_2D
-    kernel = registry.get("kernel", kernel_name)
+    kernel = registry.get("kernel", kernel_name)()
     x = np.array([[0.3, 0.0], [1.1, grid.lengths[-1]]])
     for p in range(2):
         op = SpreadingOperator(grid, kernel, x[p:p + 1])
@@ -278,7 +278,7 @@ def test_periodic_images_are_equivalent(kernel_name):
         for d, (periodic, length) in enumerate(zip(grid.periodic, grid.lengths, strict=True)):
             if periodic:
                 shift[d] = length * rng.integers(-3, 4)
-        kernel = registry.get("kernel", kernel_name)
+        kernel = registry.get("kernel", kernel_name)()
         a, b = SpreadingOperator(grid, kernel, x), SpreadingOperator(grid, kernel, x + shift)
         velocity = _random_velocity(grid, rng)
         np.testing.assert_allclose(a.interpolate(velocity), b.interpolate(velocity), rtol=0,

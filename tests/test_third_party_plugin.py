@@ -41,7 +41,7 @@ def test_listed_composed_run_and_recorded(tmp_path, plugin_env):
     assert "stiffening" in listing and "stiffening-spring==0.1" in listing
     done = subprocess.run(
         [BIN / "biofilm-ib", "spring=stiffening", "spring.beta=5", "duration=0.005",
-         "output.figure=false", "hydra.run.dir=run"],
+         "observers.figure=false", "hydra.run.dir=run"],
         cwd=tmp_path, capture_output=True, text=True, env=plugin_env, timeout=120)
     assert done.returncode == 0, done.stderr
     with xr.open_dataset(tmp_path / "run" / "result.nc") as ds:

@@ -15,6 +15,7 @@ import pytest
 
 import framework
 from framework.calibration import layer_modulus
+from framework.metrics import connectivity
 
 
 def _rotation_angle(p0: np.ndarray, p: np.ndarray) -> float:
@@ -28,7 +29,7 @@ def test_free_floc_in_shear_translates_with_the_fluid_and_spins_at_half_the_shea
     # An unperturbed lattice disk is isotropic; a perturbed one is a slightly irregular body
     # whose Jeffery rotation rate depends on its orientation, by up to ~10 % at 0.8 d0.
     cfg = framework.compose(["scene=floc_shear", "scene.network.perturbation=0",
-                             "output.snapshot_interval=0.01"])
+                             "observers.snapshots.interval=0.01"])
     ds = framework.run(cfg, progress=False)
     H, U = cfg.scene.domain.H, cfg.scene.lid.U
     t = ds.snapshot_time.values
@@ -61,7 +62,7 @@ def test_attached_layer_shear_modulus_matches_the_requested_one(d0, nx, nz):
     # network scatter by ~4 % (std) about the calibrated mean.  The issue asks for 10 %.
     G = 1.0
     cfg = framework.compose([
-        "scene=shear_layer", "duration=0.12", "output.snapshot_interval=0.12",
+        "scene=shear_layer", "duration=0.12", "observers.snapshots.interval=0.12",
         f"spring.G={G}", "scene.domain.Lx=400e-6", f"scene.domain.Nx={nx}",
         f"scene.domain.Nz={nz}", f"scene.network.d0={d0}",
         "scene.bodies.layer.shape.upper=[400e-6,40e-6]"])
@@ -75,12 +76,11 @@ def test_attached_layer_shear_modulus_matches_the_requested_one(d0, nx, nz):
 
 
 def test_conceptual_scene_has_the_papers_counts():
-    from framework.config import resolve
-    from framework.simulation import Simulation
-
-    sim = Simulation(resolve(framework.compose(["scene=conceptual"])))
+    sim = framework.make_simulation(framework.compose(["scene=conceptual"]))
     net = sim.network
     assert abs(net.n_particles / 920 - 1) < 0.10
     assert abs(net.n_links / 4651 - 1) < 0.10
     assert net.n_anchor_links > 0
-    assert sim.connectivity() == (2, pytest.approx(np.mean(net.body == 1)))
+    labels, attached = connectivity(net, sim.state.links.alive)
+    assert labels.max() + 1 == 2  # the colony and the floc
+    np.testing.assert_array_equal(attached, net.body == 0)  # the colony, and all of it

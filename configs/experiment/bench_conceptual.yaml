@@ -5,6 +5,7 @@
 # the peer's network.
 defaults:
   - override /scene: conceptual
+  - override /observers: [metrics, detachment, snapshots, checkpoint, progress]  # no figure
 
 duration: 0.25
 dt: 2.5e-4
@@ -12,5 +13,3 @@ scene:
   domain:
     Nx: 256
     Nz: 128
-output:
-  figure: false

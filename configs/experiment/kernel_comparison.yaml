@@ -3,11 +3,9 @@
 #   biofilm-ib experiment=kernel_comparison
 defaults:
   - override /scene: conceptual
+  - override /observers: [metrics, detachment, snapshots, checkpoint]  # no figure
 
 duration: 0.5
-output:
-  figure: false
-  progress: false
 
 hydra:
   mode: MULTIRUN

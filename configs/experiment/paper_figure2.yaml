@@ -5,5 +5,6 @@ defaults:
   - override /scene: conceptual
 
 duration: 11.6
-output:
-  snapshot_interval: 0.1
+observers:
+  snapshots:
+    interval: 0.1

@@ -16,8 +16,7 @@ from framework.network import NetworkParams
 
 
 class Stiffening:
-    needs_rate = False
-    relaxes = False
+    """No per-link memory (no ``initial_memory``): the loop calls ``tension(length, rest)``."""
 
     def __init__(self, dim: int, network: NetworkParams, kappa: float = 1.0,
                  beta: float = 10.0):
@@ -27,8 +26,7 @@ class Stiffening:
         self.beta = float(beta)
         self.tiny = 1e-9 * network.d0  # rest lengths this short have no defined strain
 
-    def tension(self, length: np.ndarray, rest: np.ndarray,
-                rate: np.ndarray | None = None) -> np.ndarray:
+    def tension(self, length: np.ndarray, rest: np.ndarray) -> np.ndarray:
         s = length - rest
         strain = s / np.maximum(rest, self.tiny)
         return self.kappa * s * (1.0 + self.beta * strain * strain)
@@ -38,16 +36,10 @@ class Stiffening:
         r = np.maximum(rest, self.tiny)
         return 0.5 * self.kappa * s * s + 0.25 * self.kappa * self.beta * s**4 / (r * r)
 
-    def advance_rest(self, length: np.ndarray, rest: np.ndarray, dt: float) -> np.ndarray:
-        return rest
-
 
 @hookimpl
 def biofilm_ib_spring_laws():
     return {"stiffening": Stiffening}
 
-
-@hookimpl
-def biofilm_ib_config_nodes():
-    # so that `spring=stiffening` composes without a YAML file in biofilm-ib's configs/
-    return [("spring", "stiffening", {"name": "stiffening", "kappa": 1.0, "beta": 10.0})]
+# No config file is needed: biofilm-ib makes the node of `spring=stiffening` from the
+# constructor's signature (kappa: 1.0, beta: 10.0).

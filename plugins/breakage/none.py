@@ -5,10 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from framework.hookspecs import hookimpl
+from framework.network import NetworkParams
+from framework.protocols import SpringLaw
 
 
 class NoBreakage:
     breaks_links = False
+
+    def __init__(self, law: SpringLaw, network: NetworkParams):
+        pass
 
     def broken(self, length: np.ndarray, rest: np.ndarray, initial_rest: np.ndarray,
                tension: np.ndarray) -> np.ndarray:

@@ -9,12 +9,15 @@ from __future__ import annotations
 import numpy as np
 
 from framework.hookspecs import hookimpl
+from framework.network import NetworkParams
+from framework.protocols import SpringLaw
 
 
 class StrainBreakage:
     breaks_links = True
 
-    def __init__(self, factor: float = 2.0, use_initial_rest: bool = True):
+    def __init__(self, law: SpringLaw, network: NetworkParams, factor: float = 2.0,
+                 use_initial_rest: bool = True):
         if not factor > 1.0:
             raise ValueError(f"breakage.factor must exceed 1, got {factor}")
         self.factor = float(factor)

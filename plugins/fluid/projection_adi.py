@@ -71,19 +71,23 @@ Crank-Nicolson member); Chorin (1968), Math. Comp. 22, 745-762; Sherman & Morris
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.linalg import lapack
 
 from framework.errors import ConfigError
 from framework.grid import CHANNEL, Grid
 from framework.hookspecs import hookimpl
-from framework.operators import divergence, explicit_increment
+from framework.operators import centred_increment, divergence, explicit_increment, update_pressure
 from framework.protocols import FluidProperties
 from framework.spectral import Projection, Spectral
 
 #: boundary kinds of a line: cyclic; wall with unknowns on faces (end diagonal -2, w along z);
 #: wall with unknowns at cell centres and ghost reflection (end diagonal -3, u and v along z)
 _PERIODIC, _FACE, _CELL = "periodic", "face", "cell"
+#: step sizes whose factorisations are kept
+CACHED_STEP_SIZES = 8
 
 
 def _second_difference(q: np.ndarray, axis: int, kind: str) -> np.ndarray:
@@ -158,31 +162,14 @@ class _LineSolver:
         return np.moveaxis(x.T.reshape(last.shape), -1, axis)
 
 
-class ProjectionADISolver:
-    """Chorin projection with ADI viscosity: Peaceman-Rachford (2D), Douglas-Gunn (3D).
+class _Sweeps:
+    """The line solvers of one step size: per component, for every direction, (array axis,
+    boundary kind, line solver); ``s = nu dt / (2 h^2)``."""
 
-    Channels (periodic in x [and y], no-slip floor, ceiling at ``U(t)``) and periodic boxes.
-    ``dt``: the time step (s), fixed at construction, when every line solve is factorised.
-    ``workers``: scipy.fft threads for the pressure solve (1: fastest on 2 cores up to ~10^5
-    cells, and right when sweeps run several processes).
-    """
-
-    def __init__(self, grid: Grid, fluid: FluidProperties, dt: float,
-                 workers: int = 1):
-        if not dt > 0.0:
-            raise ValueError(f"projection_adi: dt must be positive, got {dt}")
-        self.grid = grid
-        self.fluid = fluid
-        self.dt = float(dt)
-        if workers < 1:
-            raise ConfigError(f"solver.workers={workers}: must be >= 1")
-        self.workers = int(workers)
-        self.channel = grid.kind == CHANNEL
-        self.wall = grid.dim - 1 if self.channel else None
-        self._s = 0.5 * fluid.nu * self.dt / grid.h**2  # a / h^2, dimensionless
-        # per component: for every direction d, (array axis, boundary kind, line solver)
+    def __init__(self, grid: Grid, s: float):
+        self.s = s
         solvers: dict[tuple[int, str], _LineSolver] = {}
-        self._lines: list[list[tuple[int, str, _LineSolver]]] = []
+        self.lines: list[list[tuple[int, str, _LineSolver]]] = []
         for c in range(grid.dim):
             lines = []
             for d in range(grid.dim):
@@ -194,70 +181,115 @@ class ProjectionADISolver:
                 else:
                     kind = _CELL
                 if (n, kind) not in solvers:
-                    solvers[(n, kind)] = _LineSolver(n, self._s, kind)
+                    solvers[(n, kind)] = _LineSolver(n, s, kind)
                 lines.append((grid.axis(d), kind, solvers[(n, kind)]))
-            self._lines.append(lines)
-        self.projection = Projection(Spectral(grid, self.workers))
+            self.lines.append(lines)
 
-    # --- the viscous sweeps -----------------------------------------------------------------
-    def _explicit(self, q: np.ndarray, c: int, d: int) -> np.ndarray:
+    def explicit(self, q: np.ndarray, c: int, d: int) -> np.ndarray:
         """``a L_d q`` (m/s, homogeneous boundary values)."""
-        ax, kind, _ = self._lines[c][d]
-        return self._s * _second_difference(q, ax, kind)
+        ax, kind, _ = self.lines[c][d]
+        return self.s * _second_difference(q, ax, kind)
 
-    def _implicit(self, rhs: np.ndarray, c: int, d: int) -> np.ndarray:
-        ax, _, solver = self._lines[c][d]
+    def implicit(self, rhs: np.ndarray, c: int, d: int) -> np.ndarray:
+        ax, _, solver = self.lines[c][d]
         return solver.solve(rhs, ax)
 
-    def _peaceman_rachford(self, q: np.ndarray, source: np.ndarray, c: int,
-                           ceiling: float) -> np.ndarray:
-        """2D: half step implicit in x (axis 1), explicit in z; then implicit in z.  ``source`` and
-        ``ceiling`` as in ``_douglas_gunn``."""
-        x, z = 0, 1
-        rhs = q + self._explicit(q, c, z) + 0.5 * source
-        rhs[-1] += ceiling
-        half = self._implicit(rhs, c, x)
-        rhs = half + self._explicit(half, c, x) + 0.5 * source
-        rhs[-1] += ceiling
-        return self._implicit(rhs, c, z)
 
-    def _douglas_gunn(self, q: np.ndarray, source: np.ndarray, c: int,
+class ProjectionADISolver:
+    """Chorin projection with ADI viscosity: Peaceman-Rachford (2D), Douglas-Gunn (3D).
+
+    Channels (periodic in x [and y], no-slip floor, ceiling at ``U(t)``) and periodic boxes.
+    The line solves are factorised once per step size and kept for the few a run uses.
+    ``workers``: scipy.fft threads for the pressure solve (1: fastest on 2 cores up to ~10^5
+    cells, and right when sweeps run several processes).
+    """
+
+    def __init__(self, grid: Grid, fluid: FluidProperties, workers: int = 1):
+        self.grid = grid
+        self.fluid = fluid
+        if workers < 1:
+            raise ConfigError(f"solver.workers={workers}: must be >= 1")
+        self.workers = int(workers)
+        self.channel = grid.kind == CHANNEL
+        self.wall = grid.dim - 1 if self.channel else None
+        self.projection = Projection(Spectral(grid, self.workers))
+
+    @functools.lru_cache(maxsize=CACHED_STEP_SIZES)  # noqa: B019 - one solver per run
+    def _sweeps(self, dt: float) -> _Sweeps:
+        if not dt > 0.0:
+            raise ValueError(f"projection_adi: dt must be positive, got {dt}")
+        return _Sweeps(self.grid, 0.5 * self.fluid.nu * dt / self.grid.h**2)
+
+    # --- the viscous sweeps -----------------------------------------------------------------
+    @staticmethod
+    def _peaceman_rachford(sw: _Sweeps, q: np.ndarray, source: np.ndarray, c: int,
+                           ceiling: float) -> np.ndarray:
+        """2D: half step implicit in x (axis 1), explicit in z; then implicit in z.  ``source``
+        and ``ceiling`` as in ``_douglas_gunn``."""
+        x, z = 0, 1
+        rhs = q + sw.explicit(q, c, z) + 0.5 * source
+        rhs[-1] += ceiling
+        half = sw.implicit(rhs, c, x)
+        rhs = half + sw.explicit(half, c, x) + 0.5 * source
+        rhs[-1] += ceiling
+        return sw.implicit(rhs, c, z)
+
+    def _douglas_gunn(self, sw: _Sweeps, q: np.ndarray, source: np.ndarray, c: int,
                       ceiling: float) -> np.ndarray:
         """3D: delta form, sweeps x, y, z.  ``source`` is ``dt r`` (m/s), ``ceiling`` is
         ``a 2 U / h^2`` (m/s), the ghost-value term of the top row."""
         rhs = source.copy()
         for d in range(self.grid.dim):
-            rhs += 2.0 * self._explicit(q, c, d)
+            rhs += 2.0 * sw.explicit(q, c, d)
         rhs[-1] += 2.0 * ceiling
         for d in range(self.grid.dim):
-            rhs = self._implicit(rhs, c, d)
+            rhs = sw.implicit(rhs, c, d)
         return q + rhs
 
-    # --- the step ----------------------------------------------------------------------------
+    def _viscous(self, velocity: tuple[np.ndarray, ...], sources: list[np.ndarray],
+                 lid_velocity: float, dt: float) -> list[np.ndarray]:
+        """The ADI viscous step of every component with the explicit ``sources`` (m/s)."""
+        sw = self._sweeps(dt)
+        sweep = self._peaceman_rachford if self.grid.dim == 2 else self._douglas_gunn
+        star = []
+        for c, (u, source) in enumerate(zip(velocity, sources, strict=True)):
+            # a * 2 U / h^2: the ceiling's ghost-value term in the top row of a L_z u
+            ceiling = 2.0 * sw.s * lid_velocity if self.channel and c == 0 else 0.0
+            if c == self.wall:
+                w = np.zeros(u.shape)
+                w[1:-1] = sweep(sw, u[1:-1], source[1:-1], c, 0.0)
+                star.append(w)
+            else:
+                star.append(sweep(sw, u, source, c, ceiling))
+        return star
+
+    # --- the steps ---------------------------------------------------------------------------
     def divergence(self, velocity: tuple[np.ndarray, ...]) -> np.ndarray:
         """Discrete divergence at cell centres (1/s)."""
         return divergence(self.grid, velocity)
 
     def step(self, velocity: tuple[np.ndarray, ...], force: tuple[np.ndarray, ...] | None,
-             lid_velocity: float) -> tuple[np.ndarray, ...]:
+             lid_velocity: float, dt: float) -> tuple[np.ndarray, ...]:
         """Velocity at ``t + dt`` (m/s) from the velocity at ``t`` (m/s), the force density
         (N/m^3, ``None`` for none) and the ceiling velocity at ``t + dt`` (m/s; ignored in a
-        box)."""
-        g, dt = self.grid, self.dt
-        sources = explicit_increment(g, velocity, force, self.fluid.rho, dt,
+        box): explicit Euler for advection and force, Chorin's projection."""
+        sources = explicit_increment(self.grid, velocity, force, self.fluid.rho, dt,
                                      self.fluid.advection)
-        sweep = self._peaceman_rachford if g.dim == 2 else self._douglas_gunn
-        star = []
-        for c, (u, source) in enumerate(zip(velocity, sources, strict=True)):
-            # a * 2 U / h^2: the ceiling's ghost-value term in the top row of a L_z u
-            ceiling = 2.0 * self._s * lid_velocity if self.channel and c == 0 else 0.0
-            if c == self.wall:
-                w = np.zeros(u.shape)
-                w[1:-1] = sweep(u[1:-1], source[1:-1], c, 0.0)
-                star.append(w)
-            else:
-                star.append(sweep(u, source, c, ceiling))
+        star = self._viscous(velocity, sources, lid_velocity, dt)
         self.projection.project_inplace(star)
+        return tuple(star)
+
+    def centred_step(self, velocity: tuple[np.ndarray, ...],
+                     force: tuple[np.ndarray, ...] | None, lid_velocity: float, dt: float,
+                     memory: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """Second order: the same ADI sweeps (time-centred already), with the force at
+        ``t + dt/2``, Adams-Bashforth advection and an incremental pressure correction
+        (``framework.operators.centred_increment``)."""
+        rho = self.fluid.rho
+        sources = centred_increment(self.grid, velocity, force, rho, dt, self.fluid.advection,
+                                    memory)
+        star = self._viscous(velocity, sources, lid_velocity, dt)
+        update_pressure(memory, self.projection.project_inplace(star), rho, dt)
         return tuple(star)
 
 

@@ -39,4 +39,4 @@ class Peskin3:
 
 @hookimpl
 def biofilm_ib_kernels():
-    return {Peskin3.name: Peskin3()}
+    return {Peskin3.name: Peskin3}

@@ -39,4 +39,4 @@ class Peskin4:
 
 @hookimpl
 def biofilm_ib_kernels():
-    return {Peskin4.name: Peskin4()}
+    return {Peskin4.name: Peskin4}

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from framework.hookspecs import hookimpl
+from framework.network import BuildContext
 
 
 class Disk:
-    def __init__(self, dim: int, center: list[float], radius: float):
+    def __init__(self, context: BuildContext, center: list[float], radius: float):
+        dim = context.dim
         self.center = np.asarray(center, dtype=float)
         self.radius = float(radius)
         if self.center.shape != (dim,):

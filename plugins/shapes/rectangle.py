@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from framework.hookspecs import hookimpl
+from framework.network import BuildContext
 
 
 class Rectangle:
-    def __init__(self, dim: int, lower: list[float], upper: list[float]):
+    def __init__(self, context: BuildContext, lower: list[float], upper: list[float]):
+        dim = context.dim
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
         if self.lower.shape != (dim,) or self.upper.shape != (dim,):

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from framework.hookspecs import hookimpl
+from framework.network import BuildContext
 
 
 class Union:
-    def __init__(self, dim: int, parts: dict):
-        from framework.network import make_shape
-
+    def __init__(self, context: BuildContext, parts: dict):
         if not parts:
             raise ValueError("union needs at least one part")
-        self.parts = [make_shape(dict(spec), dim) for spec in parts.values()]
+        self.parts = [context.make("shape", dict(spec), f"{context.where}.parts.{name}")
+                      for name, spec in parts.items()]
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         mask = np.zeros(points.shape[0], dtype=bool)

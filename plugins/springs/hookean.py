@@ -5,49 +5,56 @@ A link of length ``l`` and rest length ``r`` pulls its ends together with tensio
 and ``kappa`` are related through the paper's nodal weights: ``kappa = k / d0`` in 2D and
 ``kappa = k`` in 3D.  Users usually give the network's shear modulus ``G`` (Pa) instead; then
 ``kappa = G d0**(dim-2) / C`` with ``C`` the dimensionless modulus of the network, measured for
-the scene's lattice, cutoff and perturbation by ``framework.calibration``.
+the body's lattice, cutoff and perturbation (``framework.calibration.per_link``).
+
+Settings: ``G`` (Pa), or the paper's ``k_over_d0`` (Pa; its Table 1 has ``k = 66.750 d0``), or
+``k`` (kg/s^2; for a membrane body, whose ``d0`` is its point spacing ``ds``, ``k`` is the
+stiffness per unit length ``K`` and ``kappa = K / ds`` in 2D).  ``k_over_d0`` wins over ``k``,
+``k`` over ``G``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from framework.calibration import modulus_coefficient
+from framework.calibration import modulus_coefficient, per_link
 from framework.hookspecs import hookimpl
 from framework.network import NetworkParams
 
+#: lattices the network calibration knows (a membrane's curve is not one)
+CALIBRATED_LATTICES = ("hexagonal",)
+
 
 class Hookean:
-    needs_rate = False
-    relaxes = False
-
     def __init__(self, dim: int, network: NetworkParams, G: float | None = 1.0,
                  k_over_d0: float | None = None, k: float | None = None):
         d0 = network.d0
-        #: dimensionless network modulus C = G / (kappa d0**(2-dim)), measured
-        self.coefficient = modulus_coefficient(dim, network)
         if k_over_d0 is not None:
             k = float(k_over_d0) * d0
+        calibrated = network.lattice in CALIBRATED_LATTICES
         if k is not None:
             self.kappa = float(k) / d0 if dim == 2 else float(k)
         elif G is not None:
-            self.kappa = float(G) * d0 ** (dim - 2) / self.coefficient
+            if not calibrated:
+                raise ValueError(f"G needs a calibrated lattice network; this body's links are "
+                                 f"a '{network.lattice}': give k (the stiffness) instead")
+            self.kappa = per_link(G, dim, network)
         else:
             raise ValueError("hookean needs G (Pa), k_over_d0 (Pa) or k (kg/s^2)")
         if not self.kappa > 0:
             raise ValueError(f"hookean stiffness must be positive, got kappa = {self.kappa}")
-        #: the network's shear modulus (Pa) implied by the calibration
-        self.shear_modulus = self.coefficient * self.kappa / d0 ** (dim - 2)
+        #: dimensionless network modulus C = G / (kappa d0**(2-dim)) and the shear modulus (Pa)
+        #: it implies; None for links that are no calibrated lattice
+        self.coefficient = modulus_coefficient(dim, network) if calibrated else None
+        self.shear_modulus = (self.coefficient * self.kappa / d0 ** (dim - 2)
+                              if calibrated else None)
 
-    def tension(self, length: np.ndarray, rest: np.ndarray,
-                rate: np.ndarray | None = None) -> np.ndarray:
+    def tension(self, length: np.ndarray, rest: np.ndarray, memory: dict | None = None,
+                elapsed: float = 0.0) -> np.ndarray:
         return self.kappa * (length - rest)
 
     def energy(self, length: np.ndarray, rest: np.ndarray) -> np.ndarray:
         return 0.5 * self.kappa * (length - rest) ** 2
-
-    def advance_rest(self, length: np.ndarray, rest: np.ndarray, dt: float) -> np.ndarray:
-        return rest
 
 
 @hookimpl

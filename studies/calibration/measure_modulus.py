@@ -40,7 +40,7 @@ def main() -> None:
         cfg = framework.compose([
             f"scene={args.scene}", f"seed={seed}", f"duration={args.duration}",
             f"spring.k_over_d0={args.kappa}", f"scene.network.perturbation={args.perturbation}",
-            f"scene.network.cutoff={args.cutoff}", f"output.snapshot_interval={args.duration}",
+            f"scene.network.cutoff={args.cutoff}", f"observers.snapshots.interval={args.duration}",
             "breakage=none", *args.overrides])
         ds = framework.run(cfg, progress=False)
         m = layer_modulus(ds, cfg.scene.bodies.layer.shape.upper[-1])

@@ -62,11 +62,11 @@ def run_startup(solver_name: str, nz: int, nx: int, n_steps: int, t_end: float
     """u at the u-nodes of column x = 0 after ``n_steps`` steps to ``t_end``, and wall time."""
     grid = Grid.channel((nx * H / nz, H), (nx, nz))
     solver_cls = registry.get("solver", solver_name)
-    solver = solver_cls(grid, FluidProperties(rho=RHO, nu=NU, advection=True), t_end / n_steps)
+    solver = solver_cls(grid, FluidProperties(rho=RHO, nu=NU, advection=True))
     velocity = grid.zero_velocity()
     start = time.perf_counter()
     for _ in range(n_steps):
-        velocity = solver.step(velocity, None, U)
+        velocity = solver.step(velocity, None, U, t_end / n_steps)
     return velocity[0][:, 0], time.perf_counter() - start
 
 

@@ -35,7 +35,7 @@ def main() -> None:
         cfg = framework.compose([
             "scene=shear_layer", f"duration={args.duration}", f"scene.network.d0={d0}",
             f"scene.domain.Nx={nx}", f"scene.domain.Nz={nz}", "breakage=none",
-            f"output.snapshot_interval={args.duration}", "dt=5e-5"])
+            f"observers.snapshots.interval={args.duration}", "dt=5e-5"])
         ds = framework.run(cfg, progress=False)
         u = cfg.scene.lid.U
         z = ds.z.values

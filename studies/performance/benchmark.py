@@ -8,8 +8,8 @@ Prints three tables (Markdown), each entry the median over ``--repeats`` calls a
    its default settings (one scipy.fft thread) and, where it has the setting, with ``workers=2``;
 2. the IB coupling against particle count, for each registered kernel: building the
    ``SpreadingOperator`` (the weights, once per step), ``spread`` and ``interpolate``;
-3. one full ``Simulation.step()`` of the conceptual scene (930 particles, 128 x 64) and of the
-   3D floc scene (659 particles, 64 x 32 x 32), per solver.
+3. one full step (``Simulation.advance()``) of the conceptual scene (930 particles, 128 x 64)
+   and of the 3D floc scene (659 particles, 64 x 32 x 32), per solver.
 
     python studies/performance/benchmark.py                 # about 2 minutes on two cores
     python studies/performance/benchmark.py --quick         # smaller sizes, seconds
@@ -29,12 +29,10 @@ from collections.abc import Callable
 import numpy as np
 
 import framework
-from framework.config import resolve
 from framework.grid import Grid
 from framework.ib import SpreadingOperator
 from framework.protocols import FluidProperties
 from framework.registry import available, get
-from framework.simulation import Simulation
 
 WATER = FluidProperties(rho=998.3, nu=1.004e-6, advection=True)
 H = 300e-6  # m, channel height
@@ -90,9 +88,9 @@ def fluid_table(grids: list[tuple[int, ...]], repeats: int, warmup: int) -> list
         dt = 2.5e-4
         row = []
         for _, name, params in variants:
-            solver = get("solver", name)(grid, WATER, dt, **params)
-            row.append(median_time(lambda s=solver, v=velocity, f=force: s.step(v, f, U_LID),
-                                   repeats, warmup))
+            solver = get("solver", name)(grid, WATER, **params)
+            row.append(median_time(lambda s=solver, v=velocity, f=force, dt=dt:
+                                   s.step(v, f, U_LID, dt), repeats, warmup))
         label = " x ".join(str(n) for n in cells)
         lines.append(f"| {label} | {int(np.prod(cells))} | "
                      + " | ".join(f"{1e3 * t:.2f}" for t in row) + " |")
@@ -114,7 +112,7 @@ def ib_table(dim: int, counts: list[int], repeats: int, warmup: int) -> list[str
         forces = rng.standard_normal((n, dim))
         reps = repeats if n <= 10_000 else max(3, repeats // 3)
         for name in kernels:
-            kernel = get("kernel", name)
+            kernel = get("kernel", name)()
             build = median_time(lambda k=kernel, x=positions: SpreadingOperator(grid, k, x),
                                 reps, warmup)
             op = SpreadingOperator(grid, kernel, positions)
@@ -135,11 +133,10 @@ def scene_table(scenes: list[tuple[str, list[str]]], repeats: int, warmup: int) 
         for _, name, params in variants:
             with warnings.catch_warnings():  # the 3D free-network calibration warning
                 warnings.simplefilter("ignore")
-                spec = resolve(framework.compose([f"scene={scene}", f"solver={name}",
-                                                  *overrides, *(f"solver.{k}={v}" for k, v
-                                                                in params.items())]))
-                sim = Simulation(spec)
-            row.append(median_time(sim.step, repeats, warmup))
+                sim = framework.make_simulation(framework.compose(
+                    [f"scene={scene}", f"solver={name}", *overrides,
+                     *(f"solver.{k}={v}" for k, v in params.items())]))
+            row.append(median_time(sim.advance, repeats, warmup))
         n = sim.network.n_particles if sim.network is not None else 0
         lines.append(f"| {scene} | {' x '.join(map(str, sim.grid.cells))} | {n} | "
                      + " | ".join(f"{1e3 * t:.1f}" for t in row) + " |")

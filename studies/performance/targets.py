@@ -25,10 +25,10 @@ import warnings
 import numpy as np
 
 import framework
-from framework.config import ConfigWarning, resolve
+from framework.config import ConfigWarning
 from framework.grid import Grid
 from framework.ib import SpreadingOperator
-from framework.network import link_forces, link_geometry
+from framework.network import link_geometry
 from framework.protocols import FluidProperties
 from framework.registry import get
 from framework.simulation import Simulation
@@ -60,8 +60,18 @@ def interleaved_ms(fns: list, repeats: int, warmup: int = 10) -> list[float]:
     return [1e3 * float(np.median(b)) for b in times]
 
 
+def particle_work(sim: Simulation) -> None:
+    """The particle part of an euler step, without moving anything: interpolate, tensions,
+    breakage verdict, link forces, weights, spread."""
+    state = sim.state
+    sim.interpolate(sim.weights(state.positions), state.velocity, 1e-3)
+    evaluation = sim.evaluate_forces(state.positions, sim.spec.dt)
+    sim.mechanics.broken(evaluation.links, evaluation.length, evaluation.tension, state.links)
+    sim.spread(SpreadingOperator(sim.grid, sim.kernel, state.positions), evaluation)
+
+
 def bench_sim(overrides: list[str]) -> Simulation:
-    return Simulation(resolve(framework.compose(overrides)))
+    return framework.make_simulation(framework.compose(overrides))
 
 
 def transform_floor(solver, grid: Grid):
@@ -94,7 +104,7 @@ def main() -> None:
     if args.memory_child:  # peak memory of a bench_conceptual run, measured in its own process
         sim = bench_sim(["experiment=bench_conceptual"])
         for _ in range(200):
-            sim.step()
+            sim.advance()
         print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
         return
     n = args.repeats
@@ -105,13 +115,13 @@ def main() -> None:
     sim = bench_sim(["experiment=bench_conceptual"])
     dt = sim.spec.dt
     for _ in range(30):
-        sim.step()
+        sim.advance()
     fluid_only = bench_sim(["experiment=bench_conceptual", "~scene.bodies", "~scene.network"])
     for _ in range(30):
-        fluid_only.step()
+        fluid_only.advance()
     floor_fn = transform_floor(sim.solver, sim.grid)
-    full = median_ms(sim.step, n)  # consecutive steps, as in a run
-    fluid, floor = interleaved_ms([fluid_only.step, floor_fn], n)
+    full = median_ms(sim.advance, n)  # consecutive steps, as in a run
+    fluid, floor = interleaved_ms([fluid_only.advance, floor_fn], n)
     ds = framework.run(framework.compose(["experiment=bench_conceptual", "duration=0.5"]),
                        progress=False)
     whole_run = 1e3 * ds.attrs["wall_clock_seconds"] / ds.attrs["steps"]
@@ -130,21 +140,24 @@ def main() -> None:
     table(["", "ms / step", "x floor", "steps / s", "simulated s / wall h", "target"], rows)
 
     # --- where the time goes -------------------------------------------------------------------
-    alive = np.flatnonzero(net.alive)
-    vec, length = link_geometry(net, sim.grid, alive)
-    tension = sim.spring.tension(length, net.rest[alive])
-    forces = link_forces(net, sim.grid, alive, vec, length, tension)
+    state = sim.state
+    positions = state.positions
+    evaluation = sim.evaluate_forces(positions, dt)
+    operator = sim.weights(positions)
+    particle = evaluation.point_forces(net)[: net.n_particles]
+    grid_force = operator.spread(particle)
+    links, length = evaluation.links, evaluation.length
     parts = [
-        ("interpolate", lambda: sim.operator.interpolate(sim.velocity, 1e-3)),
-        ("link geometry", lambda: link_geometry(net, sim.grid, alive)),
-        ("tensions + breakage", lambda: sim.breakage.broken(
-            length, net.rest[alive], net.initial_rest[alive],
-            sim.spring.tension(length, net.rest[alive]))),
-        ("link forces", lambda: link_forces(net, sim.grid, alive, vec, length, tension)),
+        ("interpolate", lambda: operator.interpolate(state.velocity, 1e-3)),
+        ("link geometry", lambda: link_geometry(sim.points(positions), net, sim.grid, links)),
+        ("tensions + breakage", lambda: sim.mechanics.broken(
+            links, length, sim.mechanics.tensions(links, length, state.links, dt),
+            state.links)),
+        ("link forces", lambda: evaluation.point_forces(net)),
         ("build spreading weights", lambda: SpreadingOperator(sim.grid, sim.kernel,
-                                                              net.positions)),
-        ("spread", lambda: sim.operator.spread(forces[: net.n_particles])),
-        ("fluid step", lambda: sim.solver.step(sim.velocity, sim.force, 1e-3)),
+                                                              positions)),
+        ("spread", lambda: operator.spread(particle)),
+        ("fluid step", lambda: sim.solver.step(state.velocity, grid_force, 1e-3, dt)),
     ]
     rows = [[name, f"{median_ms(fn, n):.3f}"] for name, fn in parts]
     print("## Where a bench_conceptual step goes\n")
@@ -157,9 +170,10 @@ def main() -> None:
                   (16, 16, 16), (32, 32, 16), (32, 32, 32), (64, 64, 32)):
         lengths = tuple(c * 2.34375e-6 for c in cells)
         grid = Grid.channel(lengths, cells)
-        solver = solver_cls(grid, WATER, 2.5e-4)
+        solver = solver_cls(grid, WATER)
         velocity = grid.zero_velocity()
-        ms = median_ms(lambda s=solver, v=velocity: s.step(v, None, 1e-3), max(20, n // 10))
+        ms = median_ms(lambda s=solver, v=velocity: s.step(v, None, 1e-3, 2.5e-4),
+                       max(20, n // 10))
         cells_n = int(np.prod(cells))
         rows.append([" x ".join(map(str, cells)), cells_n, f"{ms:.3f}",
                      f"{1e6 * ms / (cells_n * np.log2(cells_n)):.1f}"])
@@ -171,9 +185,8 @@ def main() -> None:
     for d0 in (8e-6, 6e-6, 5e-6, 3.5e-6, 2.5e-6, 1.75e-6):
         s = bench_sim(["experiment=bench_conceptual", f"scene.network.d0={d0}"])
         for _ in range(5):
-            s.step()
-        ms = median_ms(lambda s=s: (s.operator.interpolate(s.velocity, 1e-3),
-                                    s._spread_network_forces()), max(20, n // 5))
+            s.advance()
+        ms = median_ms(lambda s=s: particle_work(s), max(20, n // 5))
         rows.append([f"{d0 * 1e6:.1f}", s.network.n_particles, s.network.n_links, f"{ms:.3f}",
                      f"{1e3 * ms / s.network.n_particles:.2f}"])
     print("## Particle work (interpolate, tensions, breakage, forces, spread) against particles"

@@ -35,7 +35,8 @@ import scipy.sparse.linalg as spla
 
 from framework.calibration import slab_modulus, stiffness_matrix
 from framework.grid import Grid
-from framework.network import Body, NetworkParams, build_network, make_shape
+from framework.network import LatticeBody, NetworkParams, build_network, make_shape
+from framework.registry import default_registry
 
 SQ2 = np.sqrt(2.0)
 ANALYTIC_C = {(0.0, 1.1): 1.0 / SQ2, (0.0, 1.8): 7.0 / SQ2}
@@ -65,8 +66,8 @@ def commensurate_slab_modulus(params: NetworkParams, edges: int, height: float, 
     grid = Grid.channel((width, width, nz * h), (2 * edges, 2 * edges, nz))
     # lattice nodes sit at quarter edges, never on x = 0 or x = width: a closed box is exact
     shape = make_shape({"kind": "rectangle", "lower": [0.0, 0.0, 0.0],
-                        "upper": [width, width, height]}, 3)
-    net = build_network([Body("slab", shape, attached=True)], params, grid,
+                        "upper": [width, width, height]}, grid, default_registry())
+    net = build_network([LatticeBody("slab", shape, attached=True)], params, grid,
                         np.random.default_rng(seed))
     n = net.n_particles
     z = net.positions[:, -1]

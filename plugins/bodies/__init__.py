@@ -1,0 +1,1 @@
+"""Body kinds: what a body materialises (particles, links, anchors)."""

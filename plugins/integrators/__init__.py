@@ -1,0 +1,1 @@
+"""Time integrators: the order of the phases of a step."""

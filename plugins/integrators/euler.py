@@ -1,0 +1,44 @@
+"""``euler``: the paper's first-order scheme (Alpkvist & Klapper, "Numerical procedure").
+
+Move the particles with the velocity interpolated at their positions (explicit Euler), evaluate
+the link tensions at the new positions, commit (break, advance law memory), spread the forces of
+the links that survived, and take the solver's first-order fluid step with that force::
+
+    U^n = J(X^n) u^n,   X^{n+1} = X^n + dt U^n,   f = S(X^{n+1}) F(X^{n+1}),
+    u^{n+1} = fluid step(u^n, f, dt).
+
+The weights built at ``X^{n+1}`` for spreading serve the next step's interpolation, so a step
+builds them once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.hookspecs import hookimpl
+from framework.simulation import Simulation, StepReport
+
+NO_LINKS = np.zeros(0, dtype=np.int64)
+
+
+class Euler:
+    order = 1
+
+    def step(self, sim: Simulation, dt: float) -> StepReport:
+        state = sim.state
+        if sim.network is None:
+            state.velocity = sim.fluid_step(state.velocity, None, dt)
+            return StepReport(dt=dt, particle_velocity=None, broken=NO_LINKS)
+        velocity = sim.interpolate(sim.weights(state.positions), state.velocity,
+                                   sim.lid(state.t))
+        moved = sim.move(state.positions, velocity, dt)
+        forces = sim.evaluate_forces(moved, dt)
+        broken = sim.commit(moved, dt, forces)
+        force = sim.spread(sim.weights(moved), forces, drop=broken)
+        state.velocity = sim.fluid_step(state.velocity, force, dt)
+        return StepReport(dt=dt, particle_velocity=velocity, broken=broken)
+
+
+@hookimpl
+def biofilm_ib_integrators():
+    return {"euler": Euler}

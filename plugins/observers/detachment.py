@@ -1,0 +1,177 @@
+"""``detachment``: the detachment event log, and the detachment series.
+
+After every step that broke links, the intact link graph is split into its pieces
+(``framework.metrics.connectivity``) and compared with the pieces before:
+
+- a piece of the biomass that had a path of intact links to the floor and has lost its last
+  one has *detached* (origin ``floor``);
+- a piece of a free body (a floc, or an earlier detached piece) that is no longer linked to the
+  rest of it has *split off* (origin ``free body``; the largest piece keeps the body's
+  identity, every other one is an event).
+
+Each event records the time, the particle count, the mass fraction of the initially attached
+biomass (particles carry equal mass), the centroid (wrapped into the periodic box) and the mean
+velocity of its particles over the step, the body most of it came from, and its kind:
+``erosion`` for pieces of fewer than ``erosion_size`` particles, ``sloughing`` for larger ones
+(Stoodley et al. 2002 use the same words for the two regimes).
+
+Series (on the ``metrics`` time axis): ``fragments`` (connected pieces of the particle link
+graph), ``detached_fraction`` (of the biomass attached at t = 0 that has lost its path to the
+floor; free bodies are not counted: a scene without attached biomass reads 0) and the force the
+anchor links exert on the floor, ``anchor_force_x`` and ``anchor_force_z`` (``_y`` too in 3D).
+``first_detachment_time`` is the time of the first event of origin ``floor`` (NaN if none).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from framework.hookspecs import hookimpl
+from framework.metrics import connectivity
+from framework.observers import EverySteps, Observer, RunContext
+from framework.simulation import Simulation
+
+FLOOR, FREE = "floor", "free body"
+EROSION, SLOUGHING = "erosion", "sloughing"
+
+
+class Detachment(Observer):
+    name = "detachment"
+
+    def __init__(self, run: RunContext, erosion_size: int = 20):
+        if erosion_size < 1:
+            raise ValueError(f"erosion_size={erosion_size}: must be >= 1")
+        self.erosion_size = int(erosion_size)
+        net = run.sim.network
+        self.active = net is not None
+        self.schedule = EverySteps(1, at_end=False) if self.active else None
+        axes = run.sim.grid.axis_names
+        self.series_attrs = {} if not self.active else {
+            "fragments": ("1", "connected components of the intact particle-particle link "
+                               "graph"),
+            "detached_fraction": ("1", "fraction of the biomass attached at t = 0 that has no "
+                                       "path of intact links to the floor"),
+            **{f"anchor_force_{a}": ("N m-1", f"{a} component of the force the anchor links "
+                                              f"exert on the floor (per unit depth in 2D; N in "
+                                              f"3D)") for a in axes},
+        }
+        self.events: list[dict] = []
+        self.labels = self.attached = None
+        self.initially_attached = 0
+
+    # --- tracking ----------------------------------------------------------------------------
+    def start(self, sim: Simulation, resumed: bool) -> None:
+        if self.active and not resumed:
+            self.labels, self.attached = connectivity(sim.network, sim.state.links.alive)
+            self.initially_attached = int(np.count_nonzero(self.attached))
+            self._initial = self.attached.copy()
+
+    def observe(self, sim: Simulation) -> None:
+        if sim.last_step is None or sim.last_step.broken.size == 0:
+            return
+        labels, attached = connectivity(sim.network, sim.state.links.alive)
+        lost = self.attached & ~attached
+        for piece in np.unique(labels[lost]):
+            self._record(sim, np.flatnonzero(lost & (labels == piece)), FLOOR)
+        free_before = ~self.attached
+        for old in np.unique(self.labels[free_before]):
+            members = np.flatnonzero(free_before & (self.labels == old))
+            pieces, sizes = np.unique(labels[members], return_counts=True)
+            if pieces.size > 1:
+                for piece in pieces[np.argsort(-sizes, kind="stable")][1:]:
+                    self._record(sim, members[labels[members] == piece], FREE)
+        self.labels, self.attached = labels, attached
+
+    def _record(self, sim: Simulation, members: np.ndarray, origin: str) -> None:
+        grid, net = sim.grid, sim.network
+        centroid = sim.state.positions[members].mean(axis=0)
+        for d, periodic in enumerate(grid.periodic):
+            if periodic:
+                centroid[d] = np.mod(centroid[d], grid.lengths[d])
+        velocity = sim.last_step.particle_velocity[members].mean(axis=0)
+        body = np.bincount(net.body[members], minlength=len(net.body_names)).argmax()
+        n = int(members.size)
+        self.events.append({
+            "time": float(sim.state.t), "particles": n,
+            "mass_fraction": n / self.initially_attached if self.initially_attached else np.nan,
+            "centroid": [float(c) for c in centroid], "velocity": [float(v) for v in velocity],
+            "kind": EROSION if n < self.erosion_size else SLOUGHING, "origin": origin,
+            "body": net.body_names[body]})
+
+    @property
+    def first_detachment_time(self) -> float:
+        times = [e["time"] for e in self.events if e["origin"] == FLOOR]
+        return min(times) if times else float("nan")
+
+    # --- outputs -----------------------------------------------------------------------------
+    def series(self, sim: Simulation) -> dict[str, float]:
+        if not self.active:
+            return {}
+        out = {"fragments": int(self.labels.max()) + 1 if self.labels.size else 0}
+        lost = np.count_nonzero(self._initial & ~self.attached)
+        out["detached_fraction"] = lost / self.initially_attached if self.initially_attached \
+            else 0.0
+        net = sim.network
+        anchor = sim.state_forces().point_forces(net)[net.n_particles:].sum(axis=0)
+        for a, value in zip(sim.grid.axis_names, anchor, strict=True):
+            out[f"anchor_force_{a}"] = float(value)
+        return out
+
+    def contribution(self, sim: Simulation) -> xr.Dataset:
+        if not self.active:
+            return xr.Dataset()
+        ev = self.events
+        vector = np.array([e["centroid"] for e in ev]).reshape(len(ev), sim.grid.dim)
+        velocity = np.array([e["velocity"] for e in ev]).reshape(len(ev), sim.grid.dim)
+        return xr.Dataset({
+            "event_time": ("event", np.array([e["time"] for e in ev], dtype=float),
+                           {"units": "s", "long_name": "time of the detachment event"}),
+            "event_particles": ("event", np.array([e["particles"] for e in ev], dtype=np.int64),
+                                {"units": "1", "long_name": "particles in the piece"}),
+            "event_mass_fraction": ("event", np.array([e["mass_fraction"] for e in ev],
+                                                      dtype=float),
+                                    {"units": "1", "long_name": "the piece's mass as a "
+                                     "fraction of the biomass attached at t = 0"}),
+            "event_centroid": (("event", "axis"), vector,
+                               {"units": "m", "long_name": "centroid of the piece (wrapped "
+                                                           "into the periodic box)"}),
+            "event_velocity": (("event", "axis"), velocity,
+                               {"units": "m s-1", "long_name": "mean velocity of the piece's "
+                                                               "particles over the step"}),
+            "event_kind": ("event", np.array([e["kind"] for e in ev], dtype=object),
+                           {"long_name": f"'{EROSION}' (fewer than {self.erosion_size} "
+                                         f"particles) or '{SLOUGHING}'"}),
+            "event_origin": ("event", np.array([e["origin"] for e in ev], dtype=object),
+                             {"long_name": f"'{FLOOR}': lost its last path to the floor; "
+                                           f"'{FREE}': split off a free body"}),
+            "event_body": ("event", np.array([e["body"] for e in ev], dtype=object),
+                           {"long_name": "the body most of the piece came from"}),
+            "first_detachment_time": ((), self.first_detachment_time,
+                                      {"units": "s", "long_name": "time of the first "
+                                       "detachment from the floor (NaN: none)"}),
+        })
+
+    def attributes(self, sim: Simulation) -> dict:
+        if not self.active:
+            return {}
+        return {"erosion_size": self.erosion_size,
+                "initially_attached_particles": self.initially_attached}
+
+    def state(self) -> dict:
+        if not self.active:
+            return {}
+        return {"events": self.events, "labels": self.labels, "attached": self.attached,
+                "initial": self._initial, "initially_attached": self.initially_attached}
+
+    def restore(self, state: dict) -> None:
+        if self.active:
+            self.events = list(state["events"])
+            self.labels, self.attached = state["labels"], state["attached"]
+            self._initial = state["initial"]
+            self.initially_attached = int(state["initially_attached"])
+
+
+@hookimpl
+def biofilm_ib_observers():
+    return {"detachment": Detachment}
