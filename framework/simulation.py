@@ -181,7 +181,8 @@ class Simulation:
         if not cfl <= 1.0:  # also catches NaN
             raise SimulationUnstable(
                 f"the run went unstable at t = {self.state.t:.6g} s (step {self.state.step}): "
-                f"particles would move {cfl:.3g} cells in one step; reduce dt (now {dt:g} s) "
+                f"particles would move {cfl:.3g} cells in one step; reduce dt (now "
+                f"{self.spec.dt:g} s) "
                 f"or soften the springs")
         return positions + dt * particle_velocity
 

@@ -40,6 +40,8 @@ class LinkTable:
 class State:
     """Everything that evolves.  ``positions`` and ``links`` are ``None`` without bodies.
 
+    ``solver`` and ``integrator`` hold what the fluid solver and the time integrator carry from
+    one step to the next (empty for those that carry nothing).
     ``clock`` is the (time, step) of the last step shortened to land on an output time (or of
     the start): the time is ``clock[0] + (step - clock[1]) dt``, so that full steps give
     times that are exact multiples of ``dt`` from there, whatever observers a run has.
@@ -52,6 +54,7 @@ class State:
     links: LinkTable | None
     solver: dict[str, np.ndarray]
     rng: np.random.Generator
+    integrator: dict[str, np.ndarray] = field(default_factory=dict)
     clock: tuple[float, int] = (0.0, 0)
 
 

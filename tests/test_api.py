@@ -132,6 +132,18 @@ def test_step_protocol_order_of_the_phases():
     euler.advance()
     assert calls.count("weights") == 2 and calls.count("tension") == 1
 
+    midpoint = framework.make_simulation(framework.compose(QUICK + ["integrator=midpoint"]))
+    calls = _record_phases(midpoint)
+    midpoint.advance()  # the first step predicts with J(X^0) u^0, later ones with U^{n-1/2}
+    assert calls == ["weights", "interpolate", "move", "weights", "evaluate_forces", "tension",
+                     "spread", "fluid_centred_step", "interpolate", "move", "commit",
+                     "evaluate_forces", "tension", "break"]
+    calls.clear()
+    midpoint.advance()
+    assert calls == ["move", "weights", "evaluate_forces", "tension", "spread",
+                     "fluid_centred_step", "interpolate", "move", "commit", "evaluate_forces",
+                     "tension", "break"]
+
 
 
 def test_a_scene_builds_only_what_it_uses():
