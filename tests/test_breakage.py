@@ -123,3 +123,41 @@ def test_link_survives_with_breakage_none():
     overrides[overrides.index("breakage=strain")] = "breakage=none"
     ds = run(compose(overrides), progress=False)
     assert np.all(ds.broken_links.values == 0) and np.all(ds.intact_links.values == 1)
+
+
+# --- the force rule ------------------------------------------------------------------------------
+def _force_rule(law=None, **kw):
+    from framework.network import NetworkParams
+
+    network = NetworkParams(d0=2e-6)
+    law = law or registry.get("spring", "hookean")(2, network, G=1.0)
+    return registry.get("breakage", "force")(law, network, **kw), law
+
+
+def test_force_breaks_exactly_past_the_limit_in_either_sign():
+    rule, _ = _force_rule(F_max=3.0e-7)
+    tension = np.array([3.0e-7, np.nextafter(3.0e-7, 1.0), -np.nextafter(3.0e-7, 1.0), 1e-9,
+                        -3.0e-7])
+    ones = np.ones(5)
+    np.testing.assert_array_equal(rule.broken(ones, ones, ones, tension),
+                                  [False, True, True, False, False])
+
+
+def test_force_limit_given_as_a_strain_is_the_tension_of_a_d0_link_at_that_strain():
+    """For a Hookean law F_max = kappa * strain * d0: a link of rest d0 breaks past that
+    strain, a shorter one (the same tension needs more strain) later, a longer one sooner."""
+    rule, law = _force_rule(strain=0.5)
+    d0 = 2e-6
+    assert rule.F_max == pytest.approx(law.kappa * 0.5 * d0, rel=1e-14)
+    rest = np.array([d0, d0, 0.5 * d0, 2.0 * d0])
+    length = rest * np.array([1.49, 1.51, 1.9, 1.3])
+    tension = law.tension(length, rest)
+    np.testing.assert_array_equal(rule.broken(length, rest, rest, tension),
+                                  [False, True, False, True])
+
+
+@pytest.mark.parametrize("settings", [{}, {"F_max": 1e-7, "strain": 0.5}, {"F_max": -1.0},
+                                      {"strain": 0.0}])
+def test_force_rule_needs_one_positive_limit(settings):
+    with pytest.raises(ValueError):
+        _force_rule(**settings)

@@ -66,6 +66,7 @@ def test_each_bad_setting_gives_one_line_naming_it(overrides, message):
     (["observers.snapshots.interval=-1"], "observers.snapshots: interval=-1.0: must be >= 0"),
     (["observers.metrics.every=-2"], "observers.metrics: interval=0.0 and every=-2"),
     (["+observers.snapshots.colour=1"], "observers.snapshots.colour: unknown setting"),
+    (["breakage=force"], "breakage: breakage=force needs exactly one of F_max"),
     (["spring.G=-1"], "spring: hookean stiffness must be positive"),
 ])
 def test_settings_a_plugin_refuses_give_one_line_naming_them(overrides, message):
