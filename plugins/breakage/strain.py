@@ -1,7 +1,8 @@
 """``strain``: a link breaks, permanently, once ``length > factor * rest`` (paper: factor 2).
 
 ``use_initial_rest`` decides whether the threshold uses the rest length at t = 0 or the current
-one; the two differ only for laws whose rest length relaxes (Jeffreys).
+one; the two differ only for laws whose rest length relaxes (Jeffreys).  A link whose reference
+rest length is 0 (a zero-rest-length membrane) has no strain and never breaks by this rule.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ class StrainBreakage:
     def broken(self, length: np.ndarray, rest: np.ndarray, initial_rest: np.ndarray,
                tension: np.ndarray) -> np.ndarray:
         reference = initial_rest if self.use_initial_rest else rest
-        return length > self.factor * reference
+        return (length > self.factor * reference) & (reference > 0.0)
 
 
 @hookimpl
