@@ -15,6 +15,7 @@ import framework
 from framework.config import resolve
 from framework.errors import ConfigError, SimulationUnstable
 from framework.lid import LidSchedule
+from framework.reference import couette_startup
 from framework.registry import default_registry
 
 REQUIRED_SERIES = ["intact_links", "broken_links", "fragments", "detached_fraction",
@@ -58,10 +59,7 @@ def test_couette_scene_reaches_the_series_solution():
                              "scene.domain.Lx=75e-6", "observers.snapshots.interval=0.03"])
     ds = framework.run(cfg, progress=False)
     H, U, nu, t = 300e-6, 1e-3, 1.004e-6, 0.03
-    z = ds.z.values
-    n = np.arange(1, 400)[:, None]
-    exact = U * z / H - U * np.sum(2 * (-1.0) ** (n + 1) / (n * np.pi) * np.sin(n * np.pi * z / H)
-                                   * np.exp(-nu * (n * np.pi / H) ** 2 * t), axis=0)
+    exact = couette_startup(ds.z.values, t, U, H, nu)
     # O(h^2) + O(dt) with h = H/32 and nu dt / h^2 = 2.8: about 1 % of U at this resolution
     np.testing.assert_allclose(ds.velocity_x.values[-1].mean(axis=1), exact, atol=0.01 * U)
     assert int(ds.intact_links.values[-1]) == 0

@@ -16,6 +16,7 @@ import pytest
 from framework import registry
 from framework.grid import Grid
 from framework.protocols import FluidProperties
+from framework.reference import channel_mode_rate, couette_startup, taylor_green, taylor_green_rate
 from plugins.fluid.fft import FFTSolver
 from plugins.fluid.projection_adi import ProjectionADISolver
 
@@ -25,6 +26,7 @@ RHO = 998.3  # kg/m^3
 U = 1.0e-3  # m/s
 T_VISCOUS = 0.1 * H**2 / NU  # s: the start-up transient is well under way, not over
 RESOLUTIONS = (8, 16, 32)  # cells across the channel height
+SERIES_TERMS = 60  # start-up Couette series: terms beyond n = 60 are below exp(-3500)
 
 #: band around the expected order 2.  The leading error is the eigenvalue error of the second
 #: difference, relative size (k h)^2 / 12; the next term, (k h)^4 / 360, and the curvature of
@@ -65,14 +67,6 @@ def orders(errors: list[float]) -> np.ndarray:
     return np.log2(e[:-1] / e[1:])
 
 
-def couette_series(z: np.ndarray, t: float) -> np.ndarray:
-    """Start-up Couette flow from rest (m/s); terms beyond n = 60 are below exp(-3500)."""
-    n = np.arange(1, 61).reshape((-1,) + (1,) * z.ndim)
-    return U * z / H - U * np.sum(2.0 * (-1.0) ** (n + 1) / (n * np.pi)
-                                  * np.sin(n * np.pi * z / H)
-                                  * np.exp(-NU * (n * np.pi / H) ** 2 * t), axis=0)
-
-
 def test_registered_as_a_fluid_solver() -> None:
     assert registry.get("solver", "projection_adi") is ProjectionADISolver
 
@@ -88,7 +82,8 @@ def test_startup_couette_converges_second_order_in_h(dim: int, solver_cls: type)
         solver, dt = solver_cls(grid, fluid()), T_VISCOUS / steps
         u = advance(solver, grid.zero_velocity(), steps, dt, lid=U)
         z = face_coordinates(grid, 0)[-1]
-        errors.append(np.abs(u[0] - couette_series(z, T_VISCOUS)).max() / U)
+        exact = couette_startup(z, T_VISCOUS, U, H, NU, terms=SERIES_TERMS)
+        errors.append(np.abs(u[0] - exact).max() / U)
         assert all(np.abs(c).max() < 1e-12 * U for c in u[1:])  # nothing drives v or w
     p = orders(errors)
     assert np.all(np.abs(p - 2.0) < ORDER_BAND), (errors, p)
@@ -112,7 +107,7 @@ def test_decaying_channel_mode_converges_second_order_in_h(dim: int, solver_cls:
             grid, t, steps = channel(3, nz, periodic_cells=nz), T_VISCOUS / 8, nz**2 // 16
         velocity = list(grid.zero_velocity())
         z = face_coordinates(grid, 0)[-1]
-        rate = NU * (np.pi / H) ** 2
+        rate = channel_mode_rate(NU, H)
         velocity[0] = U * np.sin(np.pi * z / H) * np.ones(grid.velocity_shape(0))
         if dim == 3:
             y = face_coordinates(grid, 0)[1]
@@ -140,13 +135,11 @@ def test_taylor_green_decay_in_the_periodic_box() -> None:
     for n in RESOLUTIONS:
         grid = Grid.box((H, H), (n, n))
         k = 2 * np.pi / H
-        xu, zu = face_coordinates(grid, 0)
-        xw, zw = face_coordinates(grid, 1)
-        velocity = (U * np.sin(k * xu) * np.cos(k * zu), -U * np.cos(k * xw) * np.sin(k * zw))
+        velocity = taylor_green(grid, U, k)
         steps = n**2 // 4  # nu dt / h^2 = 0.4
         solver, dt = ProjectionADISolver(grid, fluid()), T_VISCOUS / steps
         u = advance(solver, velocity, steps, dt)
-        decay = np.exp(-2 * NU * k**2 * T_VISCOUS)
+        decay = np.exp(-taylor_green_rate(NU, k) * T_VISCOUS)
         errors.append(max(np.abs(a - decay * b).max() for a, b in zip(u, velocity, strict=True))
                       / (U * decay))
     p = orders(errors)

@@ -31,6 +31,13 @@ from framework import registry
 from framework.grid import Grid
 from framework.operators import advection, divergence, gradient_component
 from framework.protocols import FluidProperties
+from framework.reference import (
+    channel_mode_rate,
+    couette_semi_discrete,
+    couette_startup,
+    taylor_green,
+    taylor_green_rate,
+)
 from plugins.fluid.fft import FFTSolver
 
 # physical values of the paper's channel (water, 300 um high, 1 mm/s lid)
@@ -64,30 +71,6 @@ def advance(solver: FFTSolver, velocity: Velocity, n_steps: int, dt: float,
     return velocity
 
 
-def couette_series(z: np.ndarray, t: float, n_terms: int = 400) -> np.ndarray:
-    """Start-up Couette flow: u(z, 0) = 0, ceiling at U from t = 0+ (exact series)."""
-    n = np.arange(1, n_terms + 1)[:, None]
-    transient = (2.0 * (-1.0) ** (n + 1) / (n * np.pi) * np.sin(n * np.pi * z / H)
-                 * np.exp(-NU * (n * np.pi / H) ** 2 * t))
-    return U_LID * z / H - U_LID * transient.sum(axis=0)
-
-
-def couette_semi_discrete(nz: int, t: float) -> np.ndarray:
-    """Exact-in-time solution of the space-discrete start-up problem du/dt = nu (L u + b).
-
-    Built independently of the solver: a dense 1D ghost-cell Laplacian (u_ghost = -u at the
-    floor, 2 U - u at the ceiling) and its eigendecomposition.
-    """
-    h = H / nz
-    lap = (np.diag(-2.0 * np.ones(nz)) + np.diag(np.ones(nz - 1), 1)
-           + np.diag(np.ones(nz - 1), -1))
-    lap[0, 0] = lap[-1, -1] = -3.0
-    lap *= NU / h**2
-    steady = U_LID * (np.arange(nz) + 0.5) / nz  # L steady + b = 0 exactly
-    lam, vec = np.linalg.eigh(lap)
-    return steady + vec @ (np.exp(lam * t) * (vec.T @ -steady))
-
-
 def startup_couette_error(nz: int, c: float, t_end: float) -> float:
     """Max error / U of start-up Couette at t_end with dt = t_end / n, n = 0.1 nz**2 / c."""
     grid = channel_2d(nz)
@@ -95,7 +78,7 @@ def startup_couette_error(nz: int, c: float, t_end: float) -> float:
     solver, dt = FFTSolver(grid, WATER, workers=1), t_end / n_steps
     u, _ = advance(solver, grid.zero_velocity(), n_steps, dt, U_LID)
     z = grid.coordinates(1, 0.5)
-    return float(np.max(np.abs(u - couette_series(z, t_end)[:, None])) / U_LID)
+    return float(np.max(np.abs(u - couette_startup(z, t_end, U_LID, H, NU)[:, None])) / U_LID)
 
 
 def uniform_in_x(grid: Grid, profile: Callable[[np.ndarray], np.ndarray]) -> Velocity:
@@ -122,10 +105,10 @@ def test_startup_couette_first_order_in_dt() -> None:
     nz = 64
     t_end = 0.1 * H**2 / NU
     grid = channel_2d(nz)
-    reference = couette_semi_discrete(nz, t_end)
+    reference = couette_semi_discrete(nz, t_end, U_LID, H, NU)
     # the reference itself is the continuum solution to O(h^2) (measured 8e-5)
     z = grid.coordinates(1, 0.5)
-    assert np.max(np.abs(reference - couette_series(z, t_end))) / U_LID < 2e-4
+    assert np.max(np.abs(reference - couette_startup(z, t_end, U_LID, H, NU))) / U_LID < 2e-4
     n_steps = np.array([10, 20, 40, 80])
     errors = []
     for n in n_steps:
@@ -153,7 +136,7 @@ def test_decaying_channel_mode_second_order(m: int) -> None:
     decaying as exp(-nu (m pi/H)^2 t).  Run to lambda t = 1 with lambda dt = 0.4 pi^2 / Nz^2
     (so dt ~ h^2 and the same number of steps for both m)."""
     amp = U_LID
-    lam = NU * (m * np.pi / H) ** 2
+    lam = channel_mode_rate(NU, H, m)
     t_end = 1.0 / lam
 
     def mode(z: np.ndarray) -> np.ndarray:
@@ -172,15 +155,6 @@ def test_decaying_channel_mode_second_order(m: int) -> None:
     assert abs(order - 2.0) < ORDER_BAND_H, (order, errors)
 
 
-def taylor_green(grid: Grid, amp: float, k: float) -> Velocity:
-    """u = A sin(k x) cos(k z), w = -A cos(k x) sin(k z) on the staggered nodes."""
-    xu, zu = grid.coordinates(0, 0.0), grid.coordinates(1, 0.5)
-    xw, zw = grid.coordinates(0, 0.5), grid.coordinates(1, 0.0)
-    u = amp * np.sin(k * xu)[None, :] * np.cos(k * zu)[:, None]
-    w = -amp * np.cos(k * xw)[None, :] * np.sin(k * zw)[:, None]
-    return u, w
-
-
 def test_taylor_green_box_second_order() -> None:
     """2D box, L = 1 m, nu = 1e-3 m^2/s, A = 0.05 m/s (Re = A L / nu = 50), advection on; decays
     as exp(-2 nu k^2 t).  The nonlinear term is a pure gradient that the projection must remove:
@@ -188,7 +162,7 @@ def test_taylor_green_box_second_order() -> None:
     fails if the pressure does not take it.  Run to 2 nu k^2 t = 1 with dt = 0.05 h^2 / nu."""
     length, nu, amp = 1.0, 1e-3, 0.05
     k = 2.0 * np.pi / length
-    rate = 2.0 * nu * k**2
+    rate = taylor_green_rate(nu, k)
     t_end = 1.0 / rate
     fluid = FluidProperties(rho=1000.0, nu=nu, advection=True)
     ns = np.array([8, 16, 32, 64])

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from framework.network import NetworkParams
+from framework.reference import jeffreys_creep
 from framework.registry import default_registry
 
 NETWORK = NetworkParams(d0=2e-6)
@@ -87,13 +88,6 @@ def _creep(law, force: float, dt: float, t_end: float, r0: float = 2e-6):
     return np.array(lengths), np.array(rests)
 
 
-def _jeffreys_creep(law, force: float, t: np.ndarray, r0: float = 2e-6) -> np.ndarray:
-    kappa, c, lam = law.kappa, law.damping, LAMBDA
-    e_inf, tau = force * lam / (kappa * lam + c), c * lam / (kappa * lam + c)
-    e = e_inf * (1.0 - np.exp(-t / tau))
-    return r0 + e + e_inf / lam * (t - tau * (1.0 - np.exp(-t / tau)))
-
-
 def test_creep_under_a_constant_force_is_jeffreys_creep():
     """First order in dt (the dashpot's rate is a backward difference): the error against the
     closed form halves with dt (order 1 +- 0.1), and is below 1 % of the creep at dt = tau/40."""
@@ -105,7 +99,7 @@ def test_creep_under_a_constant_force_is_jeffreys_creep():
     for dt in (tau / 10, tau / 20, tau / 40):
         lengths, _ = _creep(law, force, dt, t_end)
         t = np.arange(lengths.size) * dt
-        exact = _jeffreys_creep(law, force, t)
+        exact = jeffreys_creep(t, force, law.kappa, law.damping, LAMBDA, r0=2e-6)
         errors.append(np.max(np.abs(lengths - exact)) / (exact[-1] - exact[0]))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(np.abs(orders - 1.0) < 0.1), (orders, errors)
@@ -129,7 +123,7 @@ def test_breakage_threshold_on_the_initial_or_the_crept_rest_length():
     first_initial = np.argmax(by_initial.broken(lengths, rests, initial, zeros))
     first_current = np.argmax(by_current.broken(lengths, rests, initial, zeros))
     assert by_initial.broken(lengths, rests, initial, zeros).any()
-    exact = _jeffreys_creep(law, force, np.arange(0.0, 1.0, 1e-6), r0)
+    exact = jeffreys_creep(np.arange(0.0, 1.0, 1e-6), force, law.kappa, law.damping, LAMBDA, r0)
     t_exact = np.argmax(exact > 2 * r0) * 1e-6
     assert t[first_initial] == pytest.approx(t_exact, abs=3 * dt)  # O(dt) creep error
     assert not by_current.broken(lengths, rests, initial, zeros).any() or \

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import framework
+from framework.reference import channel_mode_rate, couette_backward_euler, couette_startup
 from framework.registry import available
 
 SOLVERS = available()["solver"]
@@ -156,30 +157,6 @@ def test_floc_crossing_the_seam_stays_intact(dim: int) -> None:
 H_COUETTE, NU, U_LID = 300e-6, 1.004e-6, 1e-3
 
 
-def _couette_series(z: np.ndarray, t: float, n_terms: int = 400) -> np.ndarray:
-    """u(z, t) = U z/H - U sum_n 2 (-1)^(n+1) / (n pi) sin(n pi z/H) exp(-nu (n pi/H)^2 t)."""
-    n = np.arange(1, n_terms + 1)[:, None]
-    modes = (2.0 * (-1.0) ** (n + 1) / (n * np.pi) * np.sin(n * np.pi * z / H_COUETTE)
-             * np.exp(-NU * (n * np.pi / H_COUETTE) ** 2 * t))
-    return U_LID * z / H_COUETTE - U_LID * modes.sum(axis=0)
-
-
-def _couette_fully_discrete(nz: int, dt: float, n_steps: int) -> np.ndarray:
-    """Closed form of backward Euler on the ghost-cell MAC Laplacian (the fft solver's scheme
-    for a flow u(z, t)): u = U z_k / H + sum_m c_m g_m^N sin(m pi (k + 1/2) / Nz), with the
-    DST-II eigenvalues mu_m = -(4 / h^2) sin^2(m pi / (2 Nz)), g_m = 1 / (1 - nu dt mu_m), and
-    c_m the sine coefficients of -U z_k / H (the linear profile is the exact discrete steady
-    state).  Built from trigonometric closed forms, not from any solver code."""
-    h = H_COUETTE / nz
-    k = np.arange(nz) + 0.5
-    m = np.arange(1, nz + 1)
-    modes = np.sin(np.pi * np.outer(k, m) / nz)  # columns: eigenvectors
-    steady = U_LID * k / nz
-    coeff = np.linalg.solve(modes, -steady)
-    growth = 1.0 / (1.0 + NU * dt * 4.0 / h**2 * np.sin(m * np.pi / (2 * nz)) ** 2)
-    return steady + modes @ (coeff * growth**n_steps)
-
-
 def test_3d_startup_couette_through_the_api() -> None:
     """scene couette3d on 4 x 4 x 16 cells to t = 0.1 H^2 / nu with dt = 0.4 h^2 / nu (64 steps).
 
@@ -214,12 +191,12 @@ def test_3d_startup_couette_through_the_api() -> None:
         assert np.abs(ds[name].isel(snapshot_time=-1).values).max() < 1e-15
     np.testing.assert_allclose(u, np.broadcast_to(u[:, :1, :1], u.shape), rtol=0, atol=1e-15)
     profile = u[:, 0, 0]
-    discrete = _couette_fully_discrete(nz, dt, n_steps)
+    discrete = couette_backward_euler(nz, dt, n_steps, U_LID, H_COUETTE, NU)
     np.testing.assert_allclose(profile, discrete, rtol=0, atol=1e-12 * U_LID)
     z = ds.z.values
-    error = np.abs(profile - _couette_series(z, t_end)).max()
+    error = np.abs(profile - couette_startup(z, t_end, U_LID, H_COUETTE, NU)).max()
     n = np.arange(1, nz + 1)
-    rate = NU * (n * np.pi / H_COUETTE) ** 2
+    rate = channel_mode_rate(NU, H_COUETTE, n)
     theta2 = (n * np.pi / nz) ** 2
     x = rate * t_end
     bound = np.sum(2.0 / (n * np.pi) * np.exp(-x) * (x * (theta2 / 12 + rate * dt / 2)

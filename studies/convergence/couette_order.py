@@ -30,31 +30,12 @@ import numpy as np
 from framework import registry
 from framework.grid import Grid
 from framework.protocols import FluidProperties
+from framework.reference import couette_semi_discrete, couette_startup
 
 H = 300e-6  # channel height (m)
 NU = 1.004e-6  # kinematic viscosity of water (m^2/s)
 RHO = 998.3  # density (kg/m^3)
 U = 1e-3  # ceiling velocity (m/s)
-
-
-def couette_series(z: np.ndarray, t: float, n_terms: int = 400) -> np.ndarray:
-    """Exact start-up Couette profile u(z, t) (m/s)."""
-    n = np.arange(1, n_terms + 1)[:, None]
-    transient = (2.0 * (-1.0) ** (n + 1) / (n * np.pi) * np.sin(n * np.pi * z / H)
-                 * np.exp(-NU * (n * np.pi / H) ** 2 * t))
-    return U * z / H - U * transient.sum(axis=0)
-
-
-def couette_semi_discrete(nz: int, t: float) -> np.ndarray:
-    """Exact-in-time solution of the MAC/ghost-cell space discretisation at the u-nodes."""
-    h = H / nz
-    lap = (np.diag(-2.0 * np.ones(nz)) + np.diag(np.ones(nz - 1), 1)
-           + np.diag(np.ones(nz - 1), -1))
-    lap[0, 0] = lap[-1, -1] = -3.0  # ghost values -u (floor) and 2 U - u (ceiling)
-    lap *= NU / h**2
-    steady = U * (np.arange(nz) + 0.5) / nz
-    lam, vec = np.linalg.eigh(lap)
-    return steady + vec @ (np.exp(lam * t) * (vec.T @ -steady))
 
 
 def run_startup(solver_name: str, nz: int, nx: int, n_steps: int, t_end: float
@@ -88,7 +69,7 @@ def space_table(solver: str, nzs: Sequence[int], nx: int, c: float, t_end: float
         u, wall = run_startup(solver, nz, nx, n_steps, t_end)
         z = (np.arange(nz) + 0.5) * h
         hs.append(h)
-        errors.append(float(np.max(np.abs(u - couette_series(z, t_end))) / U))
+        errors.append(float(np.max(np.abs(u - couette_startup(z, t_end, U, H, NU))) / U))
         pair = f"{orders(hs, errors)[0][-1]:.3f}" if len(hs) > 1 else "-"
         lines.append(f"{nz:>5} {h:>11.4e} {n_steps:>6} {t_end / n_steps:>11.4e} "
                      f"{errors[-1]:>11.4e} {pair:>7} {wall:>9.3f}")
@@ -97,9 +78,9 @@ def space_table(solver: str, nzs: Sequence[int], nx: int, c: float, t_end: float
 
 
 def time_table(solver: str, nz: int, nx: int, steps: Sequence[int], t_end: float) -> list[str]:
-    reference = couette_semi_discrete(nz, t_end)
+    reference = couette_semi_discrete(nz, t_end, U, H, NU)
     z = (np.arange(nz) + 0.5) * H / nz
-    floor = float(np.max(np.abs(reference - couette_series(z, t_end))) / U)
+    floor = float(np.max(np.abs(reference - couette_startup(z, t_end, U, H, NU))) / U)
     lines = [f"time: Nz = {nz}, t = {t_end:.6g} s, error = max|u - semi-discrete exact|/U "
              f"(space error of the reference itself: {floor:.3e})",
              f"{'steps':>6} {'dt (s)':>11} {'error':>11} {'order':>7} {'wall (s)':>9}"]

@@ -22,8 +22,10 @@ import time
 import numpy as np
 
 import framework
+from framework.reference import equal_area_radius
 
-RADIUS = 0.25  # the circle of the ellipse's area, sqrt(0.35 * 0.25**2 / 0.35)
+SEMI_AXES = (0.35, 0.25**2 / 0.35)  # scene relaxing_ellipse (configs/scene/relaxing_ellipse.yaml)
+RADIUS = equal_area_radius(*SEMI_AXES)  # the circle of the ellipse's area, 0.25
 
 
 def period(t: np.ndarray, signal: np.ndarray) -> float:
