@@ -4,18 +4,24 @@ from __future__ import annotations
 
 import types
 
+import numpy as np
 import pytest
 
+import framework
 from framework import registry
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 
 FAMILIES = {
-    "solver": {"fft"},
+    "solver": {"fft", "projection_adi"},
     "kernel": {"peskin4", "peskin3"},
-    "spring": {"hookean"},
-    "breakage": {"strain", "none"},
-    "shape": {"rectangle", "disk"},
+    "spring": {"hookean", "jeffreys"},
+    "breakage": {"strain", "force", "none"},
+    "integrator": {"euler", "midpoint"},
+    "observers": {"metrics", "detachment", "membrane", "snapshots", "checkpoint", "progress",
+                  "figure"},
+    "body": {"lattice", "membrane"},
+    "shape": {"rectangle", "disk", "sphere", "union"},
 }
 
 
@@ -54,6 +60,55 @@ def test_get_returns_the_builtin_implementations():
     assert registry.get("kernel", "peskin4").support == 4
     assert registry.get("kernel", "peskin3").support == 3
     assert registry.get("breakage", "none")(None, None).breaks_links is False
+
+
+def test_every_family_of_the_table_has_its_hook_and_group():
+    """The table in framework/families.py is the only declaration: hooks, registry entries and
+    generated config nodes all follow from it."""
+    from framework import hookspecs
+    from framework.families import FAMILIES as TABLE
+
+    assert set(registry.available()) == set(TABLE)
+    for family in TABLE.values():
+        assert hasattr(hookspecs, family.hook), family.hook
+    cfg = framework.compose(["integrator=midpoint", "kernel=peskin3"])
+    assert cfg.integrator.name == "midpoint" and set(cfg.observers) >= {"metrics", "figure"}
+
+
+class ScaledKernel:
+    """Peskin's 4-point kernel on a stretched support: a kernel with a setting."""
+
+    name = "scaled"
+    support = 4
+
+    def __init__(self, stretch: float = 1.0):
+        self.stretch = stretch
+
+    def phi(self, r):
+        from plugins.kernels.peskin4 import Peskin4
+
+        return Peskin4().phi(np.asarray(r) / self.stretch) / self.stretch
+
+
+class ScaledKernelPlugin:
+    @hookimpl
+    def biofilm_ib_kernels(self):
+        return {"scaled": ScaledKernel}
+
+
+def test_kernel_settings_reach_the_kernel():
+    reg = _registry(ScaledKernelPlugin())
+    cfg = framework.compose(["scene=floc_shear", "kernel=scaled", "kernel.stretch=1.0",
+                             "duration=5e-4"], registry=reg)
+    sim = framework.make_simulation(cfg, reg)
+    assert isinstance(sim.kernel, ScaledKernel) and sim.kernel.stretch == 1.0
+    cfg = framework.compose(["scene=floc_shear", "kernel=scaled", "kernel.stretch=0.9",
+                             "duration=5e-4"], registry=reg)
+    assert framework.make_simulation(cfg, reg).kernel.stretch == 0.9
+    with pytest.raises(ConfigError, match="kernel.strech: unknown setting; allowed here: name, "
+                                          "stretch"):
+        framework.make_simulation(framework.compose(["kernel=scaled", "+kernel.strech=2"],
+                                                    registry=reg), reg)
 
 
 @pytest.mark.parametrize("family", list(FAMILIES))

@@ -163,8 +163,8 @@ def main() -> None:
     for dim in (2, 3):
         print(f"\n### Spreading + interpolation, {dim}D\n")
         print("\n".join(ib_table(dim, counts, args.repeats, args.warmup)))
-    print("\n### Full step (Simulation.step: interpolate, move, tensions, break, spread, "
-          "fluid)\n")
+    print("\n### Full step (Simulation.advance, euler: interpolate, move, tensions, commit, "
+          "spread, fluid)\n")
     scenes = [("conceptual", []), ("floc3d", [])]
     print("\n".join(scene_table(scenes, args.repeats, args.warmup)))
     print(f"\ntotal benchmark time {time.perf_counter() - start:.0f} s")
