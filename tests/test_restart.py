@@ -84,6 +84,27 @@ def test_ctrl_c_writes_an_incomplete_result_and_a_checkpoint_that_resumes(tmp_pa
     _same_result(reference, resumed)
 
 
+def test_resumed_state_carries_law_solver_and_integrator_memory(tmp_path, monkeypatch):
+    """midpoint keeps the last midpoint velocity and the solver its pressure and advection
+    term; jeffreys keeps each link's previous length and relaxed rest length; breakage removes
+    links.  None of it is named by the checkpoint code, and the resumed run is identical."""
+    run = RUN + ["integrator=midpoint", "spring=jeffreys", "spring.relaxation_time=0.05",
+                 "spring.viscosity=2e-4", "breakage.factor=1.1", "duration=0.1"]
+    cfg = framework.compose(run)
+    reference = framework.run(cfg, progress=False)
+    assert int(reference.broken_links[-1]) > 0  # the run does break links
+    _interrupt_at(monkeypatch, 170)
+    framework.run(cfg, outdir=tmp_path, progress=False)
+    monkeypatch.undo()
+    arrays = np.load(tmp_path / checkpoint.CHECKPOINT_NAME)
+    names = " ".join(arrays.files)
+    for memory in ("previous_length", "pressure", "advection_0", "particle_velocity"):
+        assert memory in names, memory
+    resumed = framework.run(framework.compose(run + ["resume=true"]), outdir=tmp_path,
+                            progress=False)
+    _same_result(reference, resumed)
+
+
 def test_resume_refuses_a_checkpoint_of_another_config(tmp_path, monkeypatch):
     _interrupt_at(monkeypatch, 10)
     framework.run(framework.compose(RUN), outdir=tmp_path, progress=False)
