@@ -38,6 +38,8 @@ class Registry:
         self.manager = manager
         self._families: dict[str, dict[str, Any]] = {}
         self._origin: dict[tuple[str, str], str] = {}
+        dists = {id(plugin): f"{dist.project_name}=={dist.version}"
+                 for plugin, dist in manager.list_plugin_distinfo()}
         for name, fam in FAMILIES.items():
             table: dict[str, Any] = {}
             hook = getattr(manager.hook, fam.hook)
@@ -48,7 +50,10 @@ class Registry:
                             f"{name} plugin name '{key}' is registered twice, by "
                             f"{self._origin[(name, key)]} and {impl.plugin_name}")
                     table[key] = obj
-                    self._origin[(name, key)] = impl.plugin_name
+                    origin = getattr(impl.plugin, "__name__", impl.plugin_name)
+                    if id(impl.plugin) in dists:
+                        origin += f", {dists[id(impl.plugin)]}"
+                    self._origin[(name, key)] = origin
             self._families[name] = table
 
     def available(self) -> dict[str, list[str]]:
@@ -67,7 +72,8 @@ class Registry:
         return table[name]
 
     def origin(self, family: str, name: str) -> str:
-        """Which plugin module provided an implementation."""
+        """Which plugin module provided an implementation (and its distribution, for one
+        installed through the entry-point group)."""
         return self._origin[(family, name)]
 
     def config_nodes(self) -> list[tuple[str, str, Any]]:

@@ -34,9 +34,14 @@ factorisation error ``a^2 L_x L_y d + ...`` is ``O(dt^3)`` per step because ``d 
 viscous part keeps Crank-Nicolson's second order; because ``d`` (not ``u``) is solved for, the
 line solves have homogeneous boundary conditions.  In 2D the same construction reduces to
 Peaceman-Rachford (with commuting ``L_x``, ``L_z``, as here, the two are algebraically equal;
-the 2D factor ``(1 - z_x)(1 - z_z) / ((1 + z_x)(1 + z_z))`` lies in ``(-1, 1]`` as well).  The step
-as a whole is first order in time (explicit Euler for ``r``, non-incremental projection), like
-the paper's.
+the 2D factor ``(1 - z_x)(1 - z_z) / ((1 + z_x)(1 + z_z))`` lies in ``(-1, 1]`` as well).  The
+first-order step (``step``, integrator ``euler``) is first order in time where forcing,
+advection or the projection matter (explicit Euler for ``r``, non-incremental projection), like
+the paper's; on a purely viscous unidirectional flow it is Crank-Nicolson, second order.  The
+time-centred step (``centred_step``, integrator ``midpoint``) runs the same sweeps with ``r`` at
+``t + dt/2`` (the force given there, Adams-Bashforth advection, the previous step's pressure
+gradient) and then an incremental pressure correction
+(``framework.operators.centred_increment``): second order.
 
 Like Crank-Nicolson, both factors are A-stable but not L-stable: a mode with ``z >> 1`` is
 multiplied by about ``-1 + 2/z`` per step.  After an impulsive start (fluid at rest, ceiling

@@ -38,39 +38,72 @@ def period(t: np.ndarray, signal: np.ndarray) -> float:
     return 2.0 * float(np.mean(np.diff(crossings)))
 
 
-def measure(n: int, integrator: str, duration: float = 3.0, solver: str = "fft") -> dict:
+def measure(n: int, integrator: str, duration: float = 3.0, solver: str = "fft",
+            kernel: str = "peskin4") -> dict:
+    """One run of the scene on an n x n grid; its area, period and radius, and the series."""
     cfg = framework.compose(["scene=relaxing_ellipse", f"scene.domain.Nx={n}",
                              f"scene.domain.Nz={n}", f"dt={0.016 / n}", f"duration={duration}",
-                             f"integrator={integrator}", f"solver={solver}",
+                             f"integrator={integrator}", f"solver={solver}", f"kernel={kernel}",
                              "observers.figure=false", "observers.progress=false"])
     start = time.perf_counter()
     ds = framework.run(cfg)
     wall = time.perf_counter() - start
     area = ds.ellipse_area.values
     t = ds.time.values
-    positions = None
-    return {"n": n, "integrator": integrator, "points": int(ds.attrs["n_particles"]),
-            "area0": float(area[0]), "area": float(area[-1]),
-            "loss": 1.0 - float(area[-1] / area[0]),
-            "period": period(t, ds.ellipse_semi_axis_x.values - ds.ellipse_semi_axis_z.values),
-            "radius": float(np.sqrt(area[-1] / np.pi)), "wall": wall, "positions": positions}
+    shape = ds.ellipse_semi_axis_x.values - ds.ellipse_semi_axis_z.values
+    return {"n": n, "integrator": integrator, "solver": solver, "kernel": kernel,
+            "points": int(ds.attrs["n_particles"]), "area0": float(area[0]),
+            "area": float(area[-1]), "loss": 1.0 - float(area[-1] / area[0]),
+            "period": period(t, shape), "radius": float(np.sqrt(area[-1] / np.pi)),
+            "wall": wall, "t": t, "area_ratio": area / area[0], "shape": shape}
+
+
+def figure(results: list[dict], path: str) -> None:
+    """Area (relative to its initial value) and a_x - a_z against time, one line per run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, layout="constrained")
+    for r in results:
+        label = f"N = {r['n']}, {r['integrator']}"
+        style = "-" if r["integrator"] == "euler" else "--"
+        top.plot(r["t"], 100 * (r["area_ratio"] - 1), style, label=label)
+        bottom.plot(r["t"], r["shape"], style, label=label)
+    top.set_ylabel("area change (%)")
+    bottom.set_ylabel("a_x - a_z")
+    bottom.set_xlabel("t")
+    top.legend(fontsize=8)
+    top.set_title("relaxing ellipse (unit periodic box, K = 1, mu = 0.01)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, nargs="+", default=[32, 64, 128])
     parser.add_argument("--integrators", nargs="+", default=["euler", "midpoint"])
+    parser.add_argument("--solver", default="fft")
+    parser.add_argument("--kernel", default="peskin4")
     parser.add_argument("--duration", type=float, default=3.0)
+    parser.add_argument("--figure", default=None, help="write the series to this PNG")
     args = parser.parse_args()
-    print("| N | integrator | points | dt | area(0) | area(3) | area lost (%) | period | "
-          "radius(3) | wall (s) |")
+    print(f"solver {args.solver}, kernel {args.kernel}, dt = 0.016 / N, to t = {args.duration}"
+          f"\n")
+    print("| N | integrator | points | dt | area(0) | area(end) | area lost (%) | period | "
+          f"radius(end) / {RADIUS:g} - 1 | wall (s) |")
     print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    results = []
     for n in args.n:
         for integrator in args.integrators:
-            r = measure(n, integrator, args.duration)
+            r = measure(n, integrator, args.duration, args.solver, args.kernel)
+            results.append(r)
             print(f"| {n} | {integrator} | {r['points']} | {0.016 / n:.3g} | {r['area0']:.6f} | "
                   f"{r['area']:.6f} | {100 * r['loss']:.3f} | {r['period']:.4f} | "
-                  f"{r['radius']:.5f} | {r['wall']:.1f} |", flush=True)
+                  f"{r['radius'] / RADIUS - 1:.2e} | {r['wall']:.1f} |", flush=True)
+    if args.figure:
+        figure(results, args.figure)
 
 
 if __name__ == "__main__":
