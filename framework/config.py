@@ -151,7 +151,7 @@ def build_plugin(registry: Registry, family: str, node: Any, where: str, context
         return registry.get(family, choice.name)(context, **choice.params)
     except ConfigError:
         raise
-    except (TypeError, ValueError) as exc:
+    except ValueError as exc:  # a TypeError is a bug in the plugin: keep its traceback
         raise ConfigError(f"{where}: {exc}") from None
 
 

@@ -98,7 +98,7 @@ def build(registry: Registry, family: str, choice, *context, where: str | None =
         return cls(*context, **choice.params)
     except ConfigError:
         raise
-    except (TypeError, ValueError) as exc:
+    except ValueError as exc:  # a TypeError is a bug in the plugin: keep its traceback
         raise ConfigError(f"{where or family}: {exc}") from None
 
 
