@@ -22,6 +22,7 @@ import json
 import numpy as np
 import pytest
 import xarray as xr
+from interruptions import interrupt_at
 
 import framework
 from framework import checkpoint
@@ -31,7 +32,6 @@ from framework.protocols import FluidProperties
 from framework.reference import couette_startup
 from framework.registry import available, default_registry
 from framework.schema import settings_parameters
-from framework.simulation import Simulation
 from framework.state import decode
 
 REGISTRY = default_registry()
@@ -41,23 +41,11 @@ PROVENANCE = ("history", "wall_clock_seconds", "resumed")
 QUIET = ["observers.figure=false", "observers.progress=false"]
 
 
-def _interrupt_at(monkeypatch, step: int) -> None:
-    """Make the loop raise KeyboardInterrupt (Ctrl-C) when it reaches ``step``."""
-    original = Simulation.advance
-
-    def interrupted(self):
-        if self.state.step == step:
-            raise KeyboardInterrupt
-        return original(self)
-
-    monkeypatch.setattr(Simulation, "advance", interrupted)
-
-
 def _interrupted_and_resumed(monkeypatch, overrides: list[str], outdir, step: int,
                              progress: bool | None = False) -> xr.Dataset:
     """Run ``overrides`` into ``outdir``, Ctrl-C at ``step``, resume from the checkpoint."""
     with monkeypatch.context() as patch:
-        _interrupt_at(patch, step)
+        interrupt_at(patch, step)
         partial = framework.run(framework.compose(overrides), outdir=outdir, progress=progress)
     assert partial.attrs["complete"] == 0 and partial.attrs["steps"] == step
     assert (outdir / checkpoint.CHECKPOINT_NAME).exists()
@@ -321,7 +309,7 @@ def test_spring_law_memory_survives_a_checkpoint(name, tmp_path, monkeypatch):
     overrides = FLOC + [f"spring={name}", *MEMORY_SETTINGS.get(name, [])]
     reference = framework.run(framework.compose(overrides), progress=False)
     with monkeypatch.context() as patch:
-        _interrupt_at(patch, 20)
+        interrupt_at(patch, 20)
         framework.run(framework.compose(overrides), outdir=tmp_path, progress=False)
     with np.load(tmp_path / checkpoint.CHECKPOINT_NAME) as data:
         arrays = {k: data[k] for k in data.files}

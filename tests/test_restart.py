@@ -2,20 +2,18 @@
 
 from __future__ import annotations
 
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+from interruptions import interrupt_at, kill_after_first_checkpoint
 
 import framework
 from framework import checkpoint
 from framework.output import write_atomic
-from framework.simulation import Simulation
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 RUN = ["scene=floc_shear", "duration=0.2", "observers.checkpoint.interval=0.02",
@@ -38,16 +36,8 @@ def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
     with xr.open_dataset(tmp_path / "ref" / "result.nc") as ref:  # both read back from disk
         reference = ref.load()
     run_dir = tmp_path / "killed"
-    proc = subprocess.Popen([CLI, *RUN, f"hydra.run.dir={run_dir}"], cwd=tmp_path,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ckpt = run_dir / checkpoint.CHECKPOINT_NAME
-    deadline = time.monotonic() + 120
-    while not ckpt.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
-    assert ckpt.exists() and not (run_dir / "result.nc").exists()
+    ckpt = kill_after_first_checkpoint([CLI, *RUN, f"hydra.run.dir={run_dir}"], run_dir,
+                                       cwd=tmp_path)
     done = subprocess.run([CLI, *RUN, "resume=true", f"hydra.run.dir={run_dir}"], cwd=tmp_path,
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
@@ -57,23 +47,11 @@ def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
     assert not ckpt.exists()  # a complete result leaves nothing to resume
 
 
-def _interrupt_at(monkeypatch, step: int) -> None:
-    """Make the loop raise KeyboardInterrupt (Ctrl-C) when it reaches ``step``."""
-    original = Simulation.advance
-
-    def interrupted(self):
-        if self.state.step == step:
-            raise KeyboardInterrupt
-        return original(self)
-
-    monkeypatch.setattr(Simulation, "advance", interrupted)
-
-
 def test_ctrl_c_writes_an_incomplete_result_and_a_checkpoint_that_resumes(tmp_path,
                                                                           monkeypatch):
     cfg = framework.compose(RUN)
     reference = framework.run(cfg, progress=False)
-    _interrupt_at(monkeypatch, 150)
+    interrupt_at(monkeypatch, 150)
     partial = framework.run(cfg, outdir=tmp_path, progress=False)
     assert partial.attrs["complete"] == 0 and partial.attrs["steps"] == 150
     with xr.open_dataset(tmp_path / "result.nc") as on_disk:
@@ -93,7 +71,7 @@ def test_resumed_state_carries_law_solver_and_integrator_memory(tmp_path, monkey
     cfg = framework.compose(run)
     reference = framework.run(cfg, progress=False)
     assert int(reference.broken_links[-1]) > 0  # the run does break links
-    _interrupt_at(monkeypatch, 170)
+    interrupt_at(monkeypatch, 170)
     framework.run(cfg, outdir=tmp_path, progress=False)
     monkeypatch.undo()
     arrays = np.load(tmp_path / checkpoint.CHECKPOINT_NAME)
@@ -106,7 +84,7 @@ def test_resumed_state_carries_law_solver_and_integrator_memory(tmp_path, monkey
 
 
 def test_resume_refuses_a_checkpoint_of_another_config(tmp_path, monkeypatch):
-    _interrupt_at(monkeypatch, 10)
+    interrupt_at(monkeypatch, 10)
     framework.run(framework.compose(RUN), outdir=tmp_path, progress=False)
     monkeypatch.undo()
     with pytest.raises(framework.errors.ConfigError, match="different config"):

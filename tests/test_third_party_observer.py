@@ -10,16 +10,15 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+from interruptions import kill_after_first_checkpoint
 
 from framework import checkpoint
 from framework.state import decode
@@ -126,17 +125,9 @@ def test_record_survives_a_kill_and_resume(tmp_path, plugin_env):
     assert reference.tip_height.sel(time=slice(0.05, None)).max() < top[0] - 0.01
 
     run_dir = tmp_path / "killed"
-    proc = subprocess.Popen([BIN / "biofilm-ib", *ELLIPSE, f"hydra.run.dir={run_dir}"],
-                            cwd=tmp_path, env=plugin_env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    ckpt = run_dir / checkpoint.CHECKPOINT_NAME
-    deadline = time.monotonic() + 120
-    while not ckpt.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
-    assert not (run_dir / "result.nc").exists()
+    ckpt = kill_after_first_checkpoint(
+        [BIN / "biofilm-ib", *ELLIPSE, f"hydra.run.dir={run_dir}"], run_dir, cwd=tmp_path,
+        env=plugin_env)
     with np.load(ckpt) as data:
         arrays = {k: data[k] for k in data.files}
     saved = decode(json.loads(arrays.pop(checkpoint.DESCRIPTION).tobytes().decode()), arrays)
