@@ -7,6 +7,7 @@ let the observers finish (figure, checkpoint clean-up).
 
 from __future__ import annotations
 
+import importlib.resources
 import logging
 import os
 import time
@@ -30,7 +31,17 @@ from framework.simulation import Simulation, build
 
 log = logging.getLogger("biofilm_ib")
 
-CONFIG_DIR = str(Path(__file__).resolve().parent.parent / "configs")
+def _config_dir() -> str:
+    """The shipped Hydra configs: the package ``framework.configs`` (the repository's
+    ``configs/``, installed as package data), or ``configs/`` beside ``framework/`` for a
+    checkout that is on the path but not installed."""
+    try:
+        return str(importlib.resources.files("framework.configs"))
+    except ModuleNotFoundError:
+        return str(Path(__file__).resolve().parent.parent / "configs")
+
+
+CONFIG_DIR = _config_dir()
 RESULT_NAME = "result.nc"
 
 
