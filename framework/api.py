@@ -62,11 +62,13 @@ def register_plugin_configs(registry: Registry) -> None:
 
 
 def compose(overrides: list[str] | None = None, config_name: str = "config",
-            registry: Registry | None = None) -> DictConfig:
-    """The project's config composed with Hydra, as ``biofilm-ib OVERRIDES...`` would see it."""
+            registry: Registry | None = None, return_hydra_config: bool = False) -> DictConfig:
+    """The project's config composed with Hydra, as ``biofilm-ib OVERRIDES...`` would see it
+    (with Hydra's own node ``hydra`` when ``return_hydra_config``)."""
     register_plugin_configs(registry or default_registry())
     with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
-        return hydra_compose(config_name=config_name, overrides=list(overrides or []))
+        return hydra_compose(config_name=config_name, overrides=list(overrides or []),
+                             return_hydra_config=return_hydra_config)
 
 
 def _version() -> str:
@@ -84,7 +86,7 @@ def describe(sim: Simulation) -> str:
             f"{spec.integrator.name}")
     net = sim.network
     if net is not None:
-        text += (f"; {net.n_particles} particles, {net.n_links} links, "
+        text += (f"; {net.n_particles} particles, {net.n_particle_links} links, "
                  f"{net.n_anchor_links} anchor links; kernel {spec.kernel.name}, spring "
                  f"{spec.spring.name}, breakage {spec.breakage.name}")
         moduli = [getattr(g.law, "shear_modulus", None) for g in sim.mechanics.groups]
@@ -123,6 +125,15 @@ def make_simulation(cfg: DictConfig, registry: Registry | None = None) -> Simula
     return Simulation(resolve(cfg, registry), registry)
 
 
+def check(cfg: DictConfig, registry: Registry | None = None) -> None:
+    """Everything a run would refuse, found without running it: the config resolved, the
+    simulation and its observers built (a ConfigError names the setting)."""
+    registry = registry or default_registry()
+    sim = make_simulation(cfg, registry)
+    run = RunContext(sim=sim, outdir=None, config_text="", registry=registry)
+    build_observers(sim.spec, run, registry, progress=False)
+
+
 # --- the parts of a run ----------------------------------------------------------------------
 def build_observers(spec: RunSpec, run: RunContext, registry: Registry,
                     progress: bool | None) -> list:
@@ -142,14 +153,14 @@ def build_observers(spec: RunSpec, run: RunContext, registry: Registry,
 
 
 def _resume(sim: Simulation, run: RunContext) -> None:
-    """Continue from the run folder's checkpoint, if there is one."""
-    path = Path(run.outdir) / checkpoint.CHECKPOINT_NAME
-    if path.exists():
-        meta = checkpoint.restore(path, sim, run.config_text)
-        run.earlier_wall_seconds, run.resumes = meta["wall_seconds"], meta["resumes"] + 1
-        log.info("resuming from %s at t = %.6g s (step %d)", path, sim.state.t, sim.state.step)
-    else:
+    """Continue from the run folder's latest readable checkpoint, if there is one."""
+    restored = checkpoint.restore_latest(run.outdir, sim, run.config_text)
+    if restored is None:
         log.info("resume=true: no checkpoint in %s; starting from t = 0", run.outdir)
+        return
+    path, meta = restored
+    run.earlier_wall_seconds, run.resumes = meta["wall_seconds"], meta["resumes"] + 1
+    log.info("resuming from %s at t = %.6g s (step %d)", path, sim.state.t, sim.state.step)
 
 
 def _loop(sim: Simulation) -> str:
@@ -189,7 +200,8 @@ def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
     }
     net = sim.network
     if net is not None:
-        attrs.update({"n_particles": net.n_particles, "n_links": net.n_links,
+        attrs.update({"n_particles": net.n_particles,
+                      "n_particle_links": net.n_particle_links,
                       "n_anchor_links": net.n_anchor_links, "d0": net.d0})
         laws = [g.law for g in sim.mechanics.groups]
         for key in ("kappa", "coefficient", "shear_modulus"):
@@ -223,8 +235,7 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
     if spec.resume:
         if outdir is None:
             raise ConfigError("resume=true: needs the run folder (outdir) of the run to resume")
-        if not (outdir / checkpoint.CHECKPOINT_NAME).exists() and complete_result_exists(
-                cfg, outdir):
+        if not checkpoint.paths(outdir) and complete_result_exists(cfg, outdir):
             log.info("resume=true: %s already holds the complete result", outdir)
             with xr.open_dataset(outdir / RESULT_NAME) as ds:
                 return ds.load()

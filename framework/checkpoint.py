@@ -5,16 +5,20 @@ velocity, positions, link table with the laws' memory, the solver's memory, the 
 generator), the state of every observer, the config it belongs to and the run's bookkeeping
 (wall seconds so far, how many times it was resumed).  Both are stored through
 ``framework.state.encode`` without naming a field: a new law's memory or a new observer's record
-is carried without a change here.  The file is written to a temporary name, flushed and renamed,
-so a kill at any moment leaves the previous complete checkpoint or none.  Nothing derived is
-stored: the spreading weights and force evaluations are functions of the positions and are
-rebuilt identically.
+is carried without a change here.  The file is written to a temporary name, flushed and renamed;
+the one it replaces is kept as ``checkpoint.previous.npz``.  So a kill at any moment leaves a
+complete checkpoint, and a damaged one (a truncated copy, a full disk) costs one interval:
+``restore_latest`` falls back to the previous one, and refuses with one line if neither can be
+read.  Nothing derived is stored: the spreading weights and force evaluations are functions of
+the positions and are rebuilt identically.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import os
+import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -27,8 +31,13 @@ if TYPE_CHECKING:
     from framework.observers import RunContext
     from framework.simulation import Simulation
 
+log = logging.getLogger("biofilm_ib")
+
 CHECKPOINT_NAME = "checkpoint.npz"
+PREVIOUS_NAME = "checkpoint.previous.npz"
 DESCRIPTION = "__description__"
+#: what reading a damaged checkpoint raises
+UNREADABLE = (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile)
 
 
 def save(path: str | os.PathLike, sim: Simulation, run: RunContext) -> Path:
@@ -46,6 +55,8 @@ def save(path: str | os.PathLike, sim: Simulation, run: RunContext) -> Path:
             np.savez(fh, **arrays)
             fh.flush()
             os.fsync(fh.fileno())
+        if path.exists():
+            os.replace(path, path.with_name(PREVIOUS_NAME))
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -53,13 +64,61 @@ def save(path: str | os.PathLike, sim: Simulation, run: RunContext) -> Path:
     return path
 
 
-def restore(path: str | os.PathLike, sim: Simulation, config_text: str) -> dict:
-    """Put a freshly built ``sim`` and its observers into the checkpointed state; returns the
-    bookkeeping (``wall_seconds``, ``resumes``)."""
+def paths(outdir: str | os.PathLike) -> list[Path]:
+    """The checkpoints of a run folder that exist, the latest first."""
+    outdir = Path(outdir)
+    return [p for p in (outdir / CHECKPOINT_NAME, outdir / PREVIOUS_NAME) if p.exists()]
+
+
+def discard(outdir: str | os.PathLike) -> None:
+    """Remove a run folder's checkpoints (its result is complete)."""
+    for path in paths(outdir):
+        path.unlink()
+
+
+def belongs_to(path: str | os.PathLike, config_text: str) -> bool:
+    """Whether ``path`` is a readable checkpoint of the run with this config."""
+    try:
+        with np.load(path) as data:
+            description = json.loads(data[DESCRIPTION].tobytes().decode())
+        return decode(description["dict"]["config"], {}) == config_text
+    except UNREADABLE:
+        return False
+
+
+def restore_latest(outdir: str | os.PathLike, sim: Simulation, config_text: str
+                   ) -> tuple[Path, dict] | None:
+    """Restore from the latest readable checkpoint of ``outdir`` (``None`` if it has none);
+    returns its path and the bookkeeping.  A damaged latest one is passed over with a warning
+    for the previous one; if none can be read, a one-line ConfigError says what to do."""
+    found = paths(outdir)
+    problems = []
+    for path in found:
+        try:
+            tree = _read(path)
+        except UNREADABLE as exc:
+            problems.append(f"{path.name}: {type(exc).__name__}: {exc}")
+            continue
+        if problems:
+            log.warning("resume: %s is unreadable (%s); resuming from %s, one checkpoint "
+                        "interval earlier", found[0], problems[0], path)
+        return path, _restore(tree, path, sim, config_text)
+    if problems:
+        raise ConfigError(
+            f"resume=true: no readable checkpoint in {outdir} ({'; '.join(problems)}); delete "
+            f"{' and '.join(p.name for p in found)} to start the run again from t = 0, or "
+            f"drop resume=true")
+    return None
+
+
+def _read(path: Path) -> dict:
     with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
     description = json.loads(arrays.pop(DESCRIPTION).tobytes().decode())
-    tree = decode(description, arrays)
+    return decode(description, arrays)
+
+
+def _restore(tree: dict, path, sim: Simulation, config_text: str) -> dict:
     if tree["config"] != config_text:
         raise ConfigError(f"resume=true: the checkpoint {path} belongs to a different config; "
                           f"resume with the overrides of the original run")

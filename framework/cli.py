@@ -1,74 +1,258 @@
-"""The command line: ``biofilm-ib`` (the Hydra app) and ``biofilm-ib-plugins``.
+"""The command line: ``biofilm-ib`` (the Hydra app), ``biofilm-ib-plugins`` and
+``biofilm-ib-collect``.
 
-Bad input is caught before Hydra creates a run folder: one line on stderr naming the setting,
-exit status 2, no traceback (``HYDRA_FULL_ERROR=1`` shows it).  In a sweep, a failing job writes
-``error.txt`` into its folder and the others go on; re-running a sweep into the same
-``hydra.sweep.dir`` skips every job whose complete result for the same config exists.
+Bad input is caught before Hydra creates a run folder: every job of a sweep is composed,
+resolved and built (nothing is run) first, and the first problem is one line on stderr naming
+the setting (and, in a sweep, the job's overrides), exit status 2, no traceback
+(``HYDRA_FULL_ERROR=1`` shows it).  A misspelt key gets the closest valid names.
+
+A run that fails after its folder exists leaves ``error.txt`` there (a sweep's other jobs go
+on).  Ctrl-C, and SIGTERM (what a scheduler sends before it kills a job), write a checkpoint and
+the partial result, print the command that resumes the run and exit with 130 (143).  In a
+sweep, a job whose checkpoint for the same config exists resumes from it and a job whose
+complete result exists is skipped, so re-running a sweep into the same ``hydra.sweep.dir``
+finishes what is left; a job the submitit launcher's scheduler preempts or times out (SIGUSR1)
+checkpoints, is requeued by submitit and resumes.
 """
 
 from __future__ import annotations
 
+import contextlib
+import difflib
+import itertools
 import logging
 import os
 import re
+import shlex
+import signal
 import sys
 import traceback
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from hydra.types import RunMode
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from framework import api
-from framework.config import resolve
+from framework import api, checkpoint
+from framework.config import did_you_mean
 from framework.errors import ConfigError, ConfigWarning, SimulationUnstable
 from framework.registry import default_registry
 
 log = logging.getLogger("biofilm_ib")
 ERROR_FILE = "error.txt"
+PROGRAM = "biofilm-ib"
 
 
+# --- one-line errors -------------------------------------------------------------------------
 def one_line(exc: BaseException) -> str:
     """A one-line description of a configuration problem, Hydra's own included."""
     options = getattr(exc, "options", None)
     first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
     if options:
-        return f"{first}; available: {', '.join(options)}"
+        wanted = re.search(r"Could not find '[^/']*/([^']+)'", first)
+        close = difflib.get_close_matches(wanted.group(1), options, n=2) if wanted else []
+        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+        return f"{first}{hint}; available: {', '.join(options)}"
     lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
     return "; ".join(lines[:2]) if lines else first
+
+
+def unknown_key(key: str, overrides: list[str]) -> str | None:
+    """For an override of a key the config does not have, one line with the closest valid
+    names at that level (the config composed without that override)."""
+    rest = [a for a in overrides if _key_of(a) != key]
+    try:
+        cfg = api.compose(rest)
+    except (HydraException, OmegaConfBaseException, ConfigError):
+        return None
+    parent, _, last = key.rpartition(".")
+    node = OmegaConf.select(cfg, parent) if parent else cfg
+    if not isinstance(node, DictConfig):
+        return None
+    allowed = [str(k) for k in node]
+    return f"{key}: unknown setting; {did_you_mean(last, allowed)}allowed here: " \
+        f"{', '.join(allowed)}"
+
+
+
+def _key_of(arg: str) -> str:
+    return arg.split("=", 1)[0].lstrip("+~")
 
 
 def _full_errors() -> bool:
     return os.environ.get("HYDRA_FULL_ERROR") == "1"
 
 
+def _config_error(message: str) -> None:
+    print(f"{PROGRAM}: configuration error: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+# --- checking every job before anything runs -------------------------------------------------
+def _flags(args: list[str]) -> set[str]:
+    return {a for a in args if a.startswith("-")}
+
+
+def _job_overrides(args: list[str]) -> list[list[str]]:
+    """The overrides of every job the command line would run: one job for a single run, the
+    product of the sweep's values (command line and ``hydra.sweeper.params``) for a sweep."""
+    overrides = [a for a in args if not a.startswith("-")]
+    parser = OverridesParser.create()
+    parsed = parser.parse_overrides(overrides)
+    hydra_own = [o.input_line for o in parsed
+                 if _key_of(o.input_line).startswith(("hydra.", "hydra/"))]
+    sweeps = [o for o in parsed if o.is_sweep_override() and o.input_line not in hydra_own]
+    fixed = [o.input_line for o in parsed if not o.is_sweep_override()
+             and o.input_line not in hydra_own]
+    hydra_cfg = api.compose(fixed + hydra_own, return_hydra_config=True).hydra
+    multirun = bool(_flags(args) & {"-m", "--multirun"}) or \
+        str(hydra_cfg.mode) == str(RunMode.MULTIRUN)
+    if not multirun:
+        if sweeps:  # Hydra refuses these without --multirun; let it say so
+            api.compose(overrides)
+        return [fixed]
+    swept: dict[str, list[str]] = {}
+    params = [f"{k}={v}" for k, v in (hydra_cfg.sweeper.params or {}).items()]
+    for o in parser.parse_overrides(params) + sweeps:  # the command line wins
+        key = o.get_key_element()
+        swept[key] = [f"{key}={v}" for v in o.sweep_string_iterator()] \
+            if o.is_sweep_override() else [o.input_line]
+    fixed = [a for a in fixed if _key_of(a) not in {_key_of(k) for k in swept}]
+    return [fixed + list(combo) for combo in itertools.product(*swept.values())]
+
+
+def check_jobs(args: list[str]) -> None:
+    """Compose, resolve and build every job (nothing runs); the first problem exits with one
+    line.  Configuration warnings are shown once, here; the runs stay quiet about them."""
+    if _flags(args) - {"-m", "--multirun"}:  # --cfg, --help, --info ...: Hydra's business
+        return
+    shown: dict[str, warnings.WarningMessage] = {}
+    try:
+        jobs = _job_overrides(args)
+    except (HydraException, OmegaConfBaseException, ConfigError) as exc:
+        if _full_errors():
+            raise
+        _config_error(_explain(exc, [a for a in args if not a.startswith("-")]))
+    for overrides in jobs:
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", ConfigWarning)
+                api.check(api.compose(overrides))
+            for w in caught:
+                shown.setdefault(str(w.message), w)
+        except (ConfigError, HydraException, OmegaConfBaseException) as exc:
+            if _full_errors():
+                raise
+            where = f" in the job {' '.join(overrides)}" if len(jobs) > 1 else ""
+            print(f"{PROGRAM}: configuration error{where}: {_explain(exc, overrides)}",
+                  file=sys.stderr)
+            sys.exit(2)
+    for w in shown.values():
+        _show_warning(w.message, w.category, w.filename, w.lineno)
+        warnings.filterwarnings("ignore", message=re.escape(str(w.message)), category=w.category)
+
+
+def _explain(exc: BaseException, overrides: list[str]) -> str:
+    missing = re.search(r"Could not override '([^']+)'", str(exc))
+    if missing:
+        return unknown_key(missing.group(1), overrides) or one_line(exc)
+    return one_line(exc)
+
+
+# --- signals ---------------------------------------------------------------------------------
+class Interrupted(KeyboardInterrupt):
+    """A signal asked the run to stop: it checkpoints and writes what it has, as for Ctrl-C."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def signals_interrupt() -> Iterator[dict]:
+    """While the run is under way, SIGTERM (and SIGUSR1, the submitit launcher's preemption and
+    time-out signal) interrupt it like Ctrl-C.  Yields a record of which signal came and the
+    handler it replaced (submitit's requeue, to be called once the checkpoint is written)."""
+    record: dict = {"signum": None, "previous": None}
+    names = ["SIGTERM", "SIGUSR1"]
+    previous = {}
+
+    def handler(signum, frame):
+        if record["signum"] is None:
+            record["signum"], record["previous"] = signum, previous.get(signum)
+            raise Interrupted(signum)
+
+    for name in names:
+        number = getattr(signal, name, None)
+        if number is not None:
+            previous[number] = signal.signal(number, handler)
+    try:
+        yield record
+    finally:
+        for number, old in previous.items():
+            signal.signal(number, old)
+
+
+# --- the task ----------------------------------------------------------------------------------
+def _resume_command(outdir: Path) -> str:
+    args = [a for a in sys.argv[1:] if _key_of(a) not in ("resume", "hydra.run.dir")]
+    return shlex.join([PROGRAM, *args, "resume=true", f"hydra.run.dir={outdir}"])
+
+
+def _summary(ds, outdir: Path) -> str:
+    a = ds.attrs
+    broken = int(ds.broken_links.values[-1]) if "broken_links" in ds else 0
+    detached = float(ds.detached_fraction.values[-1]) if "detached_fraction" in ds else 0.0
+    figure = outdir / "figure.png"
+    where = f"result {outdir / api.RESULT_NAME}" + (f", figure {figure}" if figure.exists()
+                                                    else "")
+    return (f"done: {a['steps']} steps to t = {float(ds.time.values[-1]):.6g} s in "
+            f"{a['wall_clock_seconds']:.1f} s, {broken} links broken, detached fraction "
+            f"{detached:.3g}; {where}")
+
+
 def _task(cfg: DictConfig) -> None:
     hc = HydraConfig.get()
     outdir = Path(hc.runtime.output_dir)
     sweeping = hc.mode == RunMode.MULTIRUN
-    if sweeping and api.complete_result_exists(cfg, outdir):
-        log.info("skipping %s: its complete result for this config exists", outdir)
-        return
+    if sweeping:
+        if api.complete_result_exists(cfg, outdir):
+            log.info("skipping %s: its complete result for this config exists", outdir)
+            return
+        ckpt = outdir / checkpoint.CHECKPOINT_NAME
+        if checkpoint.belongs_to(ckpt, api.config_yaml(cfg)):
+            cfg.resume = True  # a requeued or re-run job goes on from where it was
     try:
-        api.run(cfg, outdir)
+        with signals_interrupt() as caught:
+            ds = api.run(cfg, outdir, progress=False if sweeping else None)
     except (ConfigError, SimulationUnstable) as exc:
-        if sweeping:
-            (outdir / ERROR_FILE).write_text(f"{type(exc).__name__}: {exc}\n")
-            raise
-        if _full_errors():
+        (outdir / ERROR_FILE).write_text(f"{type(exc).__name__}: {exc}\n")
+        if sweeping or _full_errors():
             raise
         kind = "configuration error" if isinstance(exc, ConfigError) else "unstable run"
-        print(f"biofilm-ib: {kind}: {exc}", file=sys.stderr)
+        print(f"{PROGRAM}: {kind}: {exc}", file=sys.stderr)
         sys.exit(2 if isinstance(exc, ConfigError) else 3)
     except Exception:
-        if sweeping:
-            (outdir / ERROR_FILE).write_text(traceback.format_exc())
+        (outdir / ERROR_FILE).write_text(traceback.format_exc())
         raise
-    log.info("result written to %s", outdir / api.RESULT_NAME)
+    if ds.attrs["complete"]:
+        log.info(_summary(ds, outdir))  # Hydra's logger: the console and the run's log file
+        return
+    signum = caught["signum"] or signal.SIGINT
+    how = "the sweep again into the same hydra.sweep.dir" if sweeping else \
+        _resume_command(outdir)
+    print(f"{PROGRAM}: interrupted ({signal.Signals(signum).name}) at t = "
+          f"{float(ds.time.values[-1]):.6g} s, step {ds.attrs['steps']}; the checkpoint and "
+          f"the partial result are in {outdir}; continue with: {how}", file=sys.stderr)
+    if callable(caught["previous"]):  # submitit's handler: requeue the job, then exit
+        caught["previous"](signum, None)
+    sys.exit(128 + signum)
 
 
 _hydra_main = hydra.main(config_path=api.CONFIG_DIR, config_name="config",
@@ -78,7 +262,7 @@ _hydra_main = hydra.main(config_path=api.CONFIG_DIR, config_name="config",
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Configuration warnings as one plain line; others as Python prints them."""
     if issubclass(category, ConfigWarning):
-        print(f"biofilm-ib: warning: {message}", file=file or sys.stderr)
+        print(f"{PROGRAM}: warning: {message}", file=file or sys.stderr)
     else:
         _python_show_warning(message, category, filename, lineno, file, line)
 
@@ -86,38 +270,24 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 _python_show_warning = warnings.showwarning
 
 
-def _precheck(args: list[str]) -> None:
-    """Compose and resolve a single run's overrides before Hydra makes any folder.
+def version_line() -> str:
+    from framework import __version__
 
-    Its warnings are shown once, here; the run itself then stays quiet about them.
-    """
-    if any(a.startswith("-") for a in args):  # --multirun, --cfg, --help, ...: Hydra's business
-        return
-    overrides = [a for a in args if not a.lstrip("+~").startswith(("hydra.", "hydra/"))]
-    try:
-        with warnings.catch_warnings(record=True) as shown:
-            warnings.simplefilter("always", ConfigWarning)
-            resolve(api.compose(overrides), default_registry())
-    except (ConfigError, HydraException, OmegaConfBaseException) as exc:
-        if _full_errors():
-            raise
-        print(f"biofilm-ib: configuration error: {one_line(exc)}", file=sys.stderr)
-        sys.exit(2)
-    for w in shown:
-        _show_warning(w.message, w.category, w.filename, w.lineno)
-        warnings.filterwarnings("ignore", message=re.escape(str(w.message)),
-                                category=w.category)
+    return f"{PROGRAM} {__version__} (hydra-core {hydra.__version__})"
 
 
 def main() -> None:
     """Entry point of ``biofilm-ib``: run the default scene, or what the overrides compose."""
+    if "--version" in sys.argv[1:]:
+        print(version_line())
+        return
     try:
         api.register_plugin_configs(default_registry())
     except ConfigError as exc:
-        print(f"biofilm-ib: plugin error: {exc}", file=sys.stderr)
+        print(f"{PROGRAM}: plugin error: {exc}", file=sys.stderr)
         sys.exit(2)
     warnings.showwarning = _show_warning
-    _precheck(sys.argv[1:])
+    check_jobs(sys.argv[1:])
     _hydra_main()
 
 

@@ -11,6 +11,7 @@ warnings about unused settings.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import typing
 import warnings
@@ -105,11 +106,19 @@ def _typed(schema: Any, node: Any, where: str) -> DictConfig:
         key = ".".join(k for k in (where, str(exc.full_key or "")) if k)
         msg = str(exc.msg).splitlines()[0] if getattr(exc, "msg", None) else str(exc)
         if "not in" in msg:
-            allowed = ", ".join(_allowed(schema, str(exc.full_key or "")))
-            raise ConfigError(f"{key}: unknown setting; allowed here: {allowed}") from None
+            allowed = _allowed(schema, str(exc.full_key or ""))
+            hint = did_you_mean(key.rpartition(".")[2], allowed)
+            raise ConfigError(f"{key}: unknown setting; {hint}allowed here: "
+                              f"{', '.join(allowed)}") from None
         if "Missing mandatory value" in msg:
             raise ConfigError(f"{key}: missing; this setting is required") from None
         raise ConfigError(f"{key}: {msg}") from None
+
+
+def did_you_mean(name: str, allowed: list[str]) -> str:
+    """``"did you mean X? "`` for the closest of ``allowed`` to a misspelt ``name``, or ``""``."""
+    close = difflib.get_close_matches(name, allowed, n=2)
+    return f"did you mean {' or '.join(close)}? " if close else ""
 
 
 def _allowed(schema: Any, full_key: str) -> list[str]:

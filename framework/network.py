@@ -128,7 +128,7 @@ class Network:
         return self.link_j >= self.n_particles
 
     @property
-    def n_links(self) -> int:
+    def n_particle_links(self) -> int:
         """Particle-particle links (anchor links not counted)."""
         return int(np.count_nonzero(~self.anchor_links))
 

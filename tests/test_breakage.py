@@ -93,7 +93,7 @@ def test_link_breaks_once_in_shear_flow():
     cfg = compose(_pair_overrides(duration=0.15))
     U, H = float(cfg.scene.lid.U), float(cfg.scene.domain.H)
     ds = run(cfg, progress=False)
-    assert ds.attrs["n_particles"] == 2 and ds.attrs["n_links"] == 1
+    assert ds.attrs["n_particles"] == 2 and ds.attrs["n_particle_links"] == 1
     assert ds.attrs["n_anchor_links"] == 0
     z = np.sort(ds.initial_position.values[:, 1])
     np.testing.assert_allclose(z, np.array([0.25, 0.75]) * np.sqrt(3.0) * D0, rtol=1e-12)

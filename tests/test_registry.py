@@ -105,8 +105,8 @@ def test_kernel_settings_reach_the_kernel():
     cfg = framework.compose(["scene=floc_shear", "kernel=scaled", "kernel.stretch=0.9",
                              "duration=5e-4"], registry=reg)
     assert framework.make_simulation(cfg, reg).kernel.stretch == 0.9
-    with pytest.raises(ConfigError, match="kernel.strech: unknown setting; allowed here: name, "
-                                          "stretch"):
+    with pytest.raises(ConfigError, match="kernel.strech: unknown setting; did you mean "
+                                          "stretch\\? allowed here: name, stretch"):
         framework.make_simulation(framework.compose(["kernel=scaled", "+kernel.strech=2"],
                                                     registry=reg), reg)
 

@@ -79,7 +79,7 @@ def test_conceptual_scene_has_the_papers_counts():
     sim = framework.make_simulation(framework.compose(["scene=conceptual"]))
     net = sim.network
     assert abs(net.n_particles / 920 - 1) < 0.10
-    assert abs(net.n_links / 4651 - 1) < 0.10
+    assert abs(net.n_particle_links / 4651 - 1) < 0.10
     assert net.n_anchor_links > 0
     labels, attached = connectivity(net, sim.state.links.alive)
     assert labels.max() + 1 == 2  # the colony and the floc

@@ -2,7 +2,8 @@
 
 Every ``interval`` seconds of simulated time (0: not on this schedule) and every
 ``wall_interval`` seconds of wall-clock time (0: not on that one), and when the run is
-interrupted (Ctrl-C); removed once the complete result is written.  ``resume=true`` continues
+interrupted (Ctrl-C, SIGTERM); the one it replaces is kept as ``checkpoint.previous.npz``; both
+are removed once the complete result is written.  ``resume=true`` continues
 from it (``framework.checkpoint``).  A run kept in memory (no run folder) writes none.
 """
 
@@ -42,8 +43,8 @@ class Checkpoint(Observer):
             checkpoint.save(self.path, sim, self.run)
 
     def after_result(self, sim: Simulation, path: Path | None, complete: bool) -> None:
-        if complete and self.path is not None and self.path.exists():
-            self.path.unlink()  # the result is complete: nothing is left to resume
+        if complete and self.path is not None:
+            checkpoint.discard(self.path.parent)  # the result is complete: nothing to resume
 
 
 @hookimpl

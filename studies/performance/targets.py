@@ -127,8 +127,8 @@ def main() -> None:
     whole_run = 1e3 * ds.attrs["wall_clock_seconds"] / ds.attrs["steps"]
     net = sim.network
     print(f"## bench_conceptual: grid {sim.grid.cells[0]} x {sim.grid.cells[1]}, "
-          f"{net.n_particles} particles, {net.n_links} links + {net.n_anchor_links} anchor "
-          f"links, dt = {dt:g} s\n")
+          f"{net.n_particles} particles, {net.n_particle_links} links + "
+          f"{net.n_anchor_links} anchor links, dt = {dt:g} s\n")
     rows = []
     for name, ms, target in (("full step", full, "<= 4.5 ms"),
                              ("whole 0.5 s run incl. set-up and output, per step", whole_run,
@@ -187,8 +187,8 @@ def main() -> None:
         for _ in range(5):
             s.advance()
         ms = median_ms(lambda s=s: particle_work(s), max(20, n // 5))
-        rows.append([f"{d0 * 1e6:.1f}", s.network.n_particles, s.network.n_links, f"{ms:.3f}",
-                     f"{1e3 * ms / s.network.n_particles:.2f}"])
+        rows.append([f"{d0 * 1e6:.1f}", s.network.n_particles, s.network.n_particle_links,
+                     f"{ms:.3f}", f"{1e3 * ms / s.network.n_particles:.2f}"])
     print("## Particle work (interpolate, tensions, breakage, forces, spread) against particles"
           " (grid 256 x 128)\n")
     table(["d0 (um)", "particles", "links", "ms / step", "us / particle"], rows)
