@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib.resources
 import logging
 import os
+import signal
 import time
 from pathlib import Path
 
@@ -27,7 +28,7 @@ from framework.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
 from framework.output import to_dataset, write_atomic
 from framework.registry import Registry, default_registry
 from framework.schema import plugin_defaults
-from framework.simulation import Simulation, build
+from framework.simulation import Simulation, build, stop_between_steps
 
 log = logging.getLogger("biofilm_ib")
 
@@ -166,10 +167,14 @@ def _resume(sim: Simulation, run: RunContext) -> None:
 def _loop(sim: Simulation) -> str:
     """Run to the end; the outcome, after every observer has finished."""
     try:
-        sim.run()
+        with stop_between_steps(sim):
+            sim.run()
         outcome = COMPLETE
     except KeyboardInterrupt:
-        log.warning("interrupted at t = %.6g s; writing what the run has", sim.state.t)
+        if sim.stop_signal is None:
+            sim.stop_signal = signal.SIGINT
+        log.warning("interrupted (%s) at t = %.6g s; writing what the run has",
+                    signal.Signals(sim.stop_signal).name, sim.state.t)
         outcome = INTERRUPTED
     except BaseException:
         for observer in sim.observers:
@@ -192,6 +197,7 @@ def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
         "steps": sim.state.step,
         "dt": spec.dt,
         "complete": int(complete),
+        "interrupted_by": "" if complete else signal.Signals(sim.stop_signal).name,
         "resumed": run.resumes,
         "dimensions": spec.grid.dim,
         "plugins": ", ".join(f"{family}={getattr(spec, family).name}" for family in (
@@ -218,8 +224,9 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
     the observers write: the figure, checkpoints) into ``outdir`` when given.
 
     ``resume=true`` continues from the checkpoint found in ``outdir``.  A run interrupted by
-    Ctrl-C still returns (and writes) what it has, with the attribute ``complete = 0``, and
-    leaves a checkpoint.
+    Ctrl-C, SIGTERM or SIGUSR1 stops at the end of the step under way and still returns (and
+    writes) what it has, with the attributes ``complete = 0`` and ``interrupted_by`` (the
+    signal's name), and leaves a checkpoint.
     """
     registry = registry or default_registry()
     spec = resolve(cfg, registry)

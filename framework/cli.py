@@ -17,7 +17,6 @@ checkpoints, is requeued by submitit and resumes.
 
 from __future__ import annotations
 
-import contextlib
 import difflib
 import itertools
 import logging
@@ -28,7 +27,6 @@ import signal
 import sys
 import traceback
 import warnings
-from collections.abc import Iterator
 from pathlib import Path
 
 import hydra
@@ -165,40 +163,6 @@ def _explain(exc: BaseException, overrides: list[str]) -> str:
     return one_line(exc)
 
 
-# --- signals ---------------------------------------------------------------------------------
-class Interrupted(KeyboardInterrupt):
-    """A signal asked the run to stop: it checkpoints and writes what it has, as for Ctrl-C."""
-
-    def __init__(self, signum: int):
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-@contextlib.contextmanager
-def signals_interrupt() -> Iterator[dict]:
-    """While the run is under way, SIGTERM (and SIGUSR1, the submitit launcher's preemption and
-    time-out signal) interrupt it like Ctrl-C.  Yields a record of which signal came and the
-    handler it replaced (submitit's requeue, to be called once the checkpoint is written)."""
-    record: dict = {"signum": None, "previous": None}
-    names = ["SIGTERM", "SIGUSR1"]
-    previous = {}
-
-    def handler(signum, frame):
-        if record["signum"] is None:
-            record["signum"], record["previous"] = signum, previous.get(signum)
-            raise Interrupted(signum)
-
-    for name in names:
-        number = getattr(signal, name, None)
-        if number is not None:
-            previous[number] = signal.signal(number, handler)
-    try:
-        yield record
-    finally:
-        for number, old in previous.items():
-            signal.signal(number, old)
-
-
 # --- the task ----------------------------------------------------------------------------------
 def _resume_command(outdir: Path) -> str:
     args = [a for a in sys.argv[1:] if _key_of(a) not in ("resume", "hydra.run.dir")]
@@ -228,9 +192,9 @@ def _task(cfg: DictConfig) -> None:
         ckpt = outdir / checkpoint.CHECKPOINT_NAME
         if checkpoint.belongs_to(ckpt, api.config_yaml(cfg)):
             cfg.resume = True  # a requeued or re-run job goes on from where it was
+    requeue = signal.getsignal(signal.SIGUSR1) if hasattr(signal, "SIGUSR1") else None
     try:
-        with signals_interrupt() as caught:
-            ds = api.run(cfg, outdir, progress=False if sweeping else None)
+        ds = api.run(cfg, outdir, progress=False if sweeping else None)
     except (ConfigError, SimulationUnstable) as exc:
         (outdir / ERROR_FILE).write_text(f"{type(exc).__name__}: {exc}\n")
         if sweeping or _full_errors():
@@ -244,14 +208,14 @@ def _task(cfg: DictConfig) -> None:
     if ds.attrs["complete"]:
         log.info(_summary(ds, outdir))  # Hydra's logger: the console and the run's log file
         return
-    signum = caught["signum"] or signal.SIGINT
+    signum = signal.Signals[ds.attrs["interrupted_by"]]
     how = "the sweep again into the same hydra.sweep.dir" if sweeping else \
         _resume_command(outdir)
-    print(f"{PROGRAM}: interrupted ({signal.Signals(signum).name}) at t = "
-          f"{float(ds.time.values[-1]):.6g} s, step {ds.attrs['steps']}; the checkpoint and "
-          f"the partial result are in {outdir}; continue with: {how}", file=sys.stderr)
-    if callable(caught["previous"]):  # submitit's handler: requeue the job, then exit
-        caught["previous"](signum, None)
+    print(f"{PROGRAM}: interrupted ({signum.name}) at t = {float(ds.time.values[-1]):.6g} s, "
+          f"step {ds.attrs['steps']}; the checkpoint and the partial result are in {outdir}; "
+          f"continue with: {how}", file=sys.stderr)
+    if signum.name == "SIGUSR1" and callable(requeue):  # submitit's: requeue the job, exit
+        requeue(signum, None)
     sys.exit(128 + signum)
 
 

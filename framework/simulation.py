@@ -36,6 +36,10 @@ breakage ``none`` the rule is never called; a law without memory is never commit
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -89,6 +93,45 @@ class StepReport:
     broken: np.ndarray
 
 
+#: the signals that ask a run to stop: Ctrl-C, a scheduler's SIGTERM, submitit's preemption
+STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGUSR1")
+
+
+class Interrupted(KeyboardInterrupt):
+    """A signal asked the run to stop; raised between two steps, so the state is whole."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def stop_between_steps(sim: Simulation) -> Iterator[None]:
+    """While ``sim`` runs in the main thread, Ctrl-C, SIGTERM and SIGUSR1 ask its loop to stop
+    at the end of the step under way (a checkpoint of a half-done step would not resume
+    exactly); a second Ctrl-C stops at once."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        if sim.stop_signal is None:
+            sim.stop_signal = signum
+        elif signum == signal.SIGINT:
+            raise KeyboardInterrupt
+
+    previous = {}
+    for name in STOP_SIGNALS:
+        number = getattr(signal, name, None)
+        if number is not None:
+            previous[number] = signal.signal(number, handler)
+    try:
+        yield
+    finally:
+        for number, old in previous.items():
+            signal.signal(number, old)
+
+
 def build(registry: Registry, family: str, choice, *context, where: str | None = None):
     """An implementation of ``family`` built from a ``PluginChoice`` and its context; a bad
     setting the constructor refuses becomes a one-line ConfigError naming ``where`` (by default
@@ -137,6 +180,8 @@ class Simulation:
         self._weights: tuple[np.ndarray, SpreadingOperator] | None = None
         self._landing: float | None = None
         self._state_forces: tuple | None = None
+        #: a signal that asked the run to stop (``stop_between_steps``), or None
+        self.stop_signal: int | None = None
 
     def _groups(self, registry: Registry) -> list[LinkGroup]:
         """One law and rule per distinct (spring choice, network settings) among the bodies."""
@@ -297,3 +342,5 @@ class Simulation:
             for observer in self.observers:
                 if observer.schedule is not None and observer.schedule.due(self, final):
                     observer.observe(self)
+            if self.stop_signal is not None and not final:
+                raise Interrupted(self.stop_signal)

@@ -1,0 +1,215 @@
+"""The command line's rough edges, each as a new user meets it.
+
+Every case runs ``biofilm-ib`` in a subprocess from a temporary folder and checks the exit
+status, the one line it prints, and what it leaves on disk.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import xarray as xr
+from interruptions import interrupt_at
+
+import framework
+from framework import checkpoint
+
+CLI = str(Path(sys.executable).with_name("biofilm-ib"))
+QUIET = ["observers.progress=false", "observers.figure=false"]
+#: long enough to be interrupted (about 5 s of stepping), short enough to resume quickly
+LONG = ["scene=floc_shear", "duration=1.0", "observers.checkpoint.wall_interval=0", *QUIET]
+#: attributes that record how a run was carried out, not what it computed
+PROVENANCE = ("history", "wall_clock_seconds", "resumed")
+
+
+def _cli(args, cwd, **kw):
+    env = dict(os.environ, HYDRA_FULL_ERROR="0") | kw.pop("env", {})
+    return subprocess.run([CLI, *args], cwd=cwd, capture_output=True, text=True, env=env,
+                          timeout=300, **kw)
+
+
+def _error_lines(done) -> list[str]:
+    return [line for line in done.stderr.splitlines() if line.strip()]
+
+
+@pytest.mark.parametrize("args, text", [
+    (["kernal=peskin3"], "kernal: unknown setting; did you mean kernel?"),
+    (["scene.fluid.colour=red"], "scene.fluid.colour: unknown setting; allowed here: rho, nu, "
+                                 "advection"),
+    (["scene.fluid.nuu=1e-6"], "scene.fluid.nuu: unknown setting; did you mean nu?"),
+    (["kernel=peskin5"], "did you mean peskin4"),
+    (["solver.workers=0"], "solver.workers=0: must be >= 1"),
+])
+def test_bad_input_is_one_line_exit_2_and_no_folder(tmp_path, args, text):
+    done = _cli([*args, "hydra.run.dir=run"], tmp_path)
+    assert done.returncode == 2
+    lines = _error_lines(done)
+    assert len(lines) == 1 and text in lines[0] and "Traceback" not in done.stderr, lines
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_bad_value_in_a_sweep_stops_it_before_any_job_runs(tmp_path):
+    done = _cli(["--multirun", "scene=floc_shear", "duration=0.001", "spring.G=0.5,soft",
+                 "hydra.sweep.dir=sweep"], tmp_path)
+    assert done.returncode == 2
+    lines = _error_lines(done)
+    assert len(lines) == 1 and "in the job" in lines[0] and "spring.G=soft" in lines[0], lines
+    assert not (tmp_path / "sweep").exists()  # job 0 (G = 0.5) did not run either
+
+
+def test_version():
+    done = subprocess.run([CLI, "--version"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0
+    from framework import __version__
+
+    assert done.stdout.startswith(f"biofilm-ib {__version__} (hydra-core 1.3.")
+
+
+def test_a_run_ends_with_one_summary_line(tmp_path):
+    done = _cli(["scene=floc_shear", "duration=0.005", "observers.progress=false",
+                 "hydra.run.dir=run"], tmp_path)
+    assert done.returncode == 0, done.stderr
+    summary = [line for line in done.stdout.splitlines() if "done: " in line]
+    assert len(summary) == 1
+    assert "20 steps to t = 0.005 s" in summary[0] and "0 links broken" in summary[0]
+    assert str(tmp_path / "run" / "result.nc") in summary[0]
+    assert str(tmp_path / "run" / "figure.png") in summary[0]
+
+
+def test_a_run_that_fails_after_its_folder_exists_leaves_error_txt(tmp_path):
+    done = _cli(["scene=floc_shear", "spring.G=1e4", "duration=0.05", *QUIET,
+                 "hydra.run.dir=run"], tmp_path)
+    assert done.returncode == 3
+    assert "unstable run" in _error_lines(done)[-1]
+    assert "SimulationUnstable" in (tmp_path / "run" / "error.txt").read_text()
+
+
+def _start(args, cwd, env=None):
+    return subprocess.Popen([CLI, *args], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _wait_for_steps(run_dir: Path, proc) -> None:
+    """Until the run is stepping (its log says so), then a little longer."""
+    log = run_dir / "biofilm-ib.log"
+    deadline = time.monotonic() + 60
+    while proc.poll() is None and time.monotonic() < deadline:
+        if log.exists() and "scene 'floc_shear'" in log.read_text():
+            break
+        time.sleep(0.05)
+    time.sleep(1.0)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+
+
+@pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_ctrl_c_and_sigterm_checkpoint_and_print_the_resume_command(tmp_path, signum, status):
+    run_dir = tmp_path / "run"
+    proc = _start([*LONG, f"hydra.run.dir={run_dir}"], tmp_path)
+    _wait_for_steps(run_dir, proc)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == status, err
+    assert (run_dir / checkpoint.CHECKPOINT_NAME).exists()  # written at the signal: no schedule
+    with xr.open_dataset(run_dir / "result.nc") as partial:
+        assert partial.attrs["complete"] == 0 and partial.attrs["steps"] > 0
+    command = err.strip().splitlines()[-1].split("continue with: ", 1)[1]
+    assert command.startswith("biofilm-ib ") and "resume=true" in command
+    resumed = subprocess.run([CLI, *command.split()[1:]], cwd=tmp_path, capture_output=True,
+                             text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    reference = _cli([*LONG, "hydra.run.dir=reference"], tmp_path)
+    assert reference.returncode == 0
+    with xr.open_dataset(run_dir / "result.nc") as a, \
+            xr.open_dataset(tmp_path / "reference" / "result.nc") as b:
+        assert a.attrs["resumed"] == 1
+        xr.testing.assert_identical(a.drop_attrs(deep=False), b.drop_attrs(deep=False))
+    assert not checkpoint.paths(run_dir)
+
+
+SUBMITIT_LIKE = """
+import signal, sys
+from pathlib import Path
+def requeue(signum, frame):  # what submitit's handler does: note the requeue, exit
+    Path("requeued").write_text(str(signum))
+    sys.exit(-1)
+signal.signal(signal.SIGUSR1, requeue)
+from framework.cli import main
+sys.argv = ["biofilm-ib", *sys.argv[1:]]
+main()
+"""
+
+
+def test_a_preemption_signal_checkpoints_then_hands_over_to_the_launcher(tmp_path):
+    """SIGUSR1 is the submitit launcher's preemption and time-out signal; submitit's handler
+    requeues the job.  The run must write its checkpoint first and then call that handler."""
+    run_dir = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-c", SUBMITIT_LIKE, *LONG,
+                             f"hydra.run.dir={run_dir}"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    _wait_for_steps(run_dir, proc)
+    proc.send_signal(signal.SIGUSR1)
+    _, err = proc.communicate(timeout=120)
+    assert (tmp_path / "requeued").read_text() == str(int(signal.SIGUSR1))
+    assert (run_dir / checkpoint.CHECKPOINT_NAME).exists(), err
+    with xr.open_dataset(run_dir / "result.nc") as partial:
+        assert partial.attrs["complete"] == 0
+
+
+def test_a_rerun_sweep_resumes_an_interrupted_job_and_skips_finished_ones(tmp_path,
+                                                                         monkeypatch):
+    job_args = [*LONG, "duration=0.3"]
+    args = ["--multirun", *job_args, "spring.G=1,2", "hydra.sweep.dir=sweep"]
+    first = _cli(args, tmp_path)
+    assert first.returncode == 0, first.stderr
+    job = tmp_path / "sweep" / "1"
+    with xr.open_dataset(job / "result.nc") as ds:
+        finished = ds.load()
+    stamp = (tmp_path / "sweep" / "0" / "result.nc").stat().st_mtime_ns
+    # job 1 interrupted half-way, as a preempted job would be: a checkpoint, a partial result
+    interrupt_at(monkeypatch, 600)
+    partial = framework.run(framework.compose([*job_args, "spring.G=2"]), outdir=job,
+                            progress=False)
+    monkeypatch.undo()
+    assert partial.attrs["complete"] == 0 and checkpoint.paths(job)
+    second = _cli(args, tmp_path)
+    assert second.returncode == 0, second.stderr
+    assert (tmp_path / "sweep" / "0" / "result.nc").stat().st_mtime_ns == stamp  # skipped
+    with xr.open_dataset(job / "result.nc") as again:
+        assert again.attrs["resumed"] == 1 and again.attrs["complete"] == 1
+        xr.testing.assert_identical(again.drop_attrs(deep=False),
+                                    finished.drop_attrs(deep=False))
+
+
+def test_a_damaged_checkpoint_costs_one_interval_and_none_readable_is_one_line(tmp_path):
+    run_dir = tmp_path / "run"
+    args = [*LONG, "duration=0.2", "observers.checkpoint.interval=0.05",
+            f"hydra.run.dir={run_dir}"]
+    proc = _start(args, tmp_path)
+    path = run_dir / checkpoint.CHECKPOINT_NAME
+    previous = run_dir / checkpoint.PREVIOUS_NAME
+    deadline = time.monotonic() + 60
+    while not previous.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert path.exists() and previous.exists()
+    path.write_bytes(path.read_bytes()[:1000])  # a truncated copy
+    resumed = _cli([*args, "resume=true"], tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "unreadable" in resumed.stdout + resumed.stderr
+    with xr.open_dataset(run_dir / "result.nc") as ds:
+        assert ds.attrs["complete"] == 1 and ds.attrs["resumed"] == 1
+    # neither readable: one line, exit 2
+    for name in (checkpoint.CHECKPOINT_NAME, checkpoint.PREVIOUS_NAME):
+        (run_dir / name).write_bytes(b"not a checkpoint")
+    (run_dir / "result.nc").unlink()
+    bad = _cli([*args, "resume=true"], tmp_path)
+    assert bad.returncode == 2
+    lines = _error_lines(bad)
+    assert "no readable checkpoint" in lines[-1] and "delete" in lines[-1], lines
