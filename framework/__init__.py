@@ -2,7 +2,8 @@
 
 The core knows no concrete solver, kernel or law: those are plugins found through
 ``framework.registry``.  The Python API is ``compose(overrides)``, ``run(cfg, outdir)``
-and ``make_simulation(cfg)``.
+``make_simulation(cfg)``, and for
+sweeps ``collect(sweep_dir)`` and ``to_frame(ds)``.
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -13,5 +14,6 @@ except PackageNotFoundError:  # running from a checkout that is not installed
     __version__ = "0.0.0+unknown"
 
 from framework.api import compose, make_simulation, run  # noqa: E402
+from framework.collect import collect, to_frame  # noqa: E402
 
-__all__ = ["__version__", "compose", "make_simulation", "run"]
+__all__ = ["__version__", "collect", "compose", "make_simulation", "run", "to_frame"]

@@ -18,7 +18,6 @@ checkpoints, is requeued by submitit and resumes.
 from __future__ import annotations
 
 import difflib
-import itertools
 import logging
 import os
 import re
@@ -31,13 +30,12 @@ from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
-from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from framework import api, checkpoint
+from framework import api, checkpoint, sweeps
 from framework.config import did_you_mean
 from framework.errors import ConfigError, ConfigWarning, SimulationUnstable
 from framework.registry import default_registry
@@ -64,7 +62,7 @@ def one_line(exc: BaseException) -> str:
 def unknown_key(key: str, overrides: list[str]) -> str | None:
     """For an override of a key the config does not have, one line with the closest valid
     names at that level (the config composed without that override)."""
-    rest = [a for a in overrides if _key_of(a) != key]
+    rest = [a for a in overrides if sweeps.key_of(a) != key]
     try:
         cfg = api.compose(rest)
     except (HydraException, OmegaConfBaseException, ConfigError):
@@ -77,10 +75,6 @@ def unknown_key(key: str, overrides: list[str]) -> str | None:
     return f"{key}: unknown setting; {did_you_mean(last, allowed)}allowed here: " \
         f"{', '.join(allowed)}"
 
-
-
-def _key_of(arg: str) -> str:
-    return arg.split("=", 1)[0].lstrip("+~")
 
 
 def _full_errors() -> bool:
@@ -98,31 +92,20 @@ def _flags(args: list[str]) -> set[str]:
 
 
 def _job_overrides(args: list[str]) -> list[list[str]]:
-    """The overrides of every job the command line would run: one job for a single run, the
-    product of the sweep's values (command line and ``hydra.sweeper.params``) for a sweep."""
+    """The overrides of every job the command line would run: one for a single run, the
+    product of the sweep's values for a sweep (``framework.sweeps``)."""
     overrides = [a for a in args if not a.startswith("-")]
-    parser = OverridesParser.create()
-    parsed = parser.parse_overrides(overrides)
-    hydra_own = [o.input_line for o in parsed
-                 if _key_of(o.input_line).startswith(("hydra.", "hydra/"))]
-    sweeps = [o for o in parsed if o.is_sweep_override() and o.input_line not in hydra_own]
-    fixed = [o.input_line for o in parsed if not o.is_sweep_override()
-             and o.input_line not in hydra_own]
-    hydra_cfg = api.compose(fixed + hydra_own, return_hydra_config=True).hydra
+    fixed, swept = sweeps.split(overrides)
+    hydra_cfg = api.compose(fixed, return_hydra_config=True).hydra
     multirun = bool(_flags(args) & {"-m", "--multirun"}) or \
         str(hydra_cfg.mode) == str(RunMode.MULTIRUN)
     if not multirun:
-        if sweeps:  # Hydra refuses these without --multirun; let it say so
+        if swept:  # Hydra refuses these without --multirun; let it say so
             api.compose(overrides)
-        return [fixed]
-    swept: dict[str, list[str]] = {}
-    params = [f"{k}={v}" for k, v in (hydra_cfg.sweeper.params or {}).items()]
-    for o in parser.parse_overrides(params) + sweeps:  # the command line wins
-        key = o.get_key_element()
-        swept[key] = [f"{key}={v}" for v in o.sweep_string_iterator()] \
-            if o.is_sweep_override() else [o.input_line]
-    fixed = [a for a in fixed if _key_of(a) not in {_key_of(k) for k in swept}]
-    return [fixed + list(combo) for combo in itertools.product(*swept.values())]
+        return [[o for o in fixed if not sweeps.is_hydra(o)]]
+    params = hydra_cfg.sweeper.params
+    params = OmegaConf.to_container(params, resolve=True) if params is not None else {}
+    return sweeps.expand(overrides, params)
 
 
 def check_jobs(args: list[str]) -> None:
@@ -165,7 +148,7 @@ def _explain(exc: BaseException, overrides: list[str]) -> str:
 
 # --- the task ----------------------------------------------------------------------------------
 def _resume_command(outdir: Path) -> str:
-    args = [a for a in sys.argv[1:] if _key_of(a) not in ("resume", "hydra.run.dir")]
+    args = [a for a in sys.argv[1:] if sweeps.key_of(a) not in ("resume", "hydra.run.dir")]
     return shlex.join([PROGRAM, *args, "resume=true", f"hydra.run.dir={outdir}"])
 
 
@@ -177,7 +160,7 @@ def _summary(ds, outdir: Path) -> str:
     where = f"result {outdir / api.RESULT_NAME}" + (f", figure {figure}" if figure.exists()
                                                     else "")
     return (f"done: {a['steps']} steps to t = {float(ds.time.values[-1]):.6g} s in "
-            f"{a['wall_clock_seconds']:.1f} s, {broken} links broken, detached fraction "
+            f"{a['wall_clock_seconds']:.3g} s, {broken} links broken, detached fraction "
             f"{detached:.3g}; {where}")
 
 
@@ -264,3 +247,34 @@ def list_plugins() -> None:
             print(f"  {name:<16} ({registry.origin(family, name)})")
     dists = registry.distributions()
     print(f"third-party distributions: {', '.join(dists) if dists else 'none'}")
+
+
+def collect_main(argv: list[str] | None = None) -> None:
+    """Entry point of ``biofilm-ib-collect``: gather a sweep folder into one netCDF file."""
+    import argparse
+
+    from framework.collect import collect, to_frame
+    from framework.output import write_atomic
+
+    parser = argparse.ArgumentParser(
+        prog="biofilm-ib-collect",
+        description="Gather every job of a sweep folder (multirun/DATE/TIME or a "
+                    "hydra.sweep.dir) into one dataset along a 'run' dimension.")
+    parser.add_argument("sweep_dir", help="the sweep folder")
+    parser.add_argument("-o", "--output", default="sweep.nc", help="netCDF file to write "
+                        "(default sweep.nc)")
+    parser.add_argument("--csv", help="also write the one-row-per-run table (framework."
+                        "to_frame) to this CSV file")
+    args = parser.parse_args(argv)
+    try:
+        ds = collect(args.sweep_dir)
+    except ConfigError as exc:
+        print(f"biofilm-ib-collect: {exc}", file=sys.stderr)
+        sys.exit(2)
+    write_atomic(ds, args.output)
+    if args.csv:
+        to_frame(ds).to_csv(args.csv, index=False)
+    counts = ", ".join(f"{ds.attrs[s]} {s}" for s in ("complete", "incomplete", "failed",
+                                                       "missing") if ds.attrs[s])
+    print(f"biofilm-ib-collect: {ds.attrs['runs']} runs ({counts}), swept "
+          f"{ds.attrs['swept'] or 'nothing'} -> {args.output}")

@@ -1,0 +1,117 @@
+"""Sweeps end to end: run through each launcher, gathered by the collector, read by pandas.
+
+The 2 x 2 sweep has one job that cannot succeed (springs far too stiff for the time step: the
+run stops unstable at its first step), so the collector must tell complete from failed runs and
+keep the failed run's error line.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+import framework
+
+CLI = str(Path(sys.executable).with_name("biofilm-ib"))
+COLLECT = str(Path(sys.executable).with_name("biofilm-ib-collect"))
+JOB = ["scene=floc_shear", "duration=0.01", "observers.figure=false"]
+
+
+def _sweep(tmp_path, *args) -> Path:
+    done = subprocess.run([CLI, "--multirun", *JOB, *args, "hydra.sweep.dir=sweep"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    return tmp_path / "sweep", done
+
+
+@pytest.fixture(scope="module")
+def sweep_2x2(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("sweep")
+    path, done = _sweep(tmp, "spring.G=1,1e4", "kernel=peskin3,peskin4")
+    assert done.returncode != 0  # a job failed: the sweep says so, the others went on
+    return path
+
+
+def test_the_collector_gathers_a_sweep_with_typed_settings_and_statuses(sweep_2x2):
+    ds = framework.collect(sweep_2x2)
+    assert ds.sizes["run"] == 4 and list(ds.run.values) == [0, 1, 2, 3]
+    assert ds["spring.G"].dtype == float and list(ds["spring.G"].values) == [1, 1, 1e4, 1e4]
+    assert list(ds.kernel.values) == ["peskin3", "peskin4", "peskin3", "peskin4"]
+    assert list(ds.status.values) == ["complete", "complete", "failed", "failed"]
+    assert ds.error.values[2].startswith("SimulationUnstable: the run went unstable")
+    assert ds.attrs["swept"] == "spring.G kernel"
+    # the complete runs share one time axis: 41 samples of the 0.01 s run
+    assert ds.sizes["time"] == 41
+    assert np.all(np.isfinite(ds.kinetic_energy.values[:2]))
+    assert np.all(np.isnan(ds.kinetic_energy.values[2:]))
+    # the runs' own numbers, against the jobs' own files
+    with xr.open_dataset(sweep_2x2 / "1" / "result.nc") as one:
+        np.testing.assert_array_equal(ds.elastic_energy.values[1], one.elastic_energy.values)
+        assert float(ds.wall_clock_seconds[1]) == one.attrs["wall_clock_seconds"]
+
+
+def test_to_frame_gives_one_row_per_run_or_per_run_and_time(sweep_2x2):
+    ds = framework.collect(sweep_2x2)
+    final = framework.to_frame(ds)
+    assert list(final.columns[:5]) == ["run", "spring.G", "kernel", "status", "error"]
+    for column in ("first_detachment_time", "detached_fraction", "eroded_fraction",
+                   "sloughed_fraction", "peak_anchor_force", "broken_links",
+                   "wall_clock_seconds"):
+        assert column in final.columns, column
+    assert len(final) == 4 and final["spring.G"].dtype == float
+    assert final.loc[final.status == "complete", "broken_links"].tolist() == [0, 0]
+    assert final.loc[final.status == "failed", "detached_fraction"].isna().all()
+    table = final.groupby("kernel")["wall_clock_seconds"].count()  # what a user would do
+    assert table.to_dict() == {"peskin3": 1, "peskin4": 1}
+    every = framework.to_frame(ds, at="all")
+    assert len(every) == 4 * 41 and {"run", "time", "spring.G", "elastic_energy"} <= set(every)
+    with pytest.raises(ValueError, match="allowed are"):
+        framework.to_frame(ds, at="last")
+
+
+def test_a_missing_job_is_reported_and_the_command_writes_the_file(sweep_2x2, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(sweep_2x2, copy)
+    shutil.rmtree(copy / "1")
+    done = subprocess.run([COLLECT, str(copy), "-o", str(tmp_path / "sweep.nc"), "--csv",
+                           str(tmp_path / "sweep.csv")], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "4 runs (1 complete, 2 failed, 1 missing)" in done.stdout
+    with xr.open_dataset(tmp_path / "sweep.nc") as ds:
+        assert list(ds.status.values) == ["complete", "missing", "failed", "failed"]
+        assert ds.kernel.values[1] == "peskin4"  # known from the sweep's definition
+    table = pd.read_csv(tmp_path / "sweep.csv")
+    assert list(table.status) == ["complete", "missing", "failed", "failed"]
+    bad = subprocess.run([COLLECT, str(tmp_path / "nowhere")], capture_output=True, text=True,
+                         timeout=60)
+    assert bad.returncode == 2 and "no such sweep folder" in bad.stderr
+
+
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+def test_the_parallel_and_cluster_launchers_run_a_sweep(tmp_path, launcher):
+    path, done = _sweep(tmp_path, f"hydra/launcher={launcher}", "spring.G=1,2")
+    assert done.returncode == 0, done.stderr
+    ds = framework.collect(path)
+    assert list(ds.status.values) == ["complete", "complete"]
+    assert list(ds["spring.G"].values) == [1, 2]
+    assert "step/s" not in done.stderr and "it/s" not in done.stderr  # no progress bars
+    log = (path / "0" / "biofilm-ib.log").read_text()
+    assert "done: 40 steps" in log  # the run logs through Hydra's logger, into its folder
+
+
+def test_the_slurm_example_config_composes():
+    """The cluster config (configs/hydra/launcher/slurm.yaml) on top of submitit's own."""
+    done = subprocess.run([CLI, "hydra/launcher=slurm",
+                           "hydra.launcher.partition=compute", "--cfg", "hydra", "-p",
+                           "hydra.launcher"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    for line in ("partition: compute", "timeout_min: 240", "mem_gb: 4", "array_parallelism: 64",
+                 "max_num_timeout: 3", "SlurmLauncher"):
+        assert line in done.stdout, line
