@@ -257,6 +257,8 @@ def _bodies(scene: DictConfig, grid: Grid, registry: Registry, spring: PluginCho
     support = registry.get("kernel", kernel.name).support
     specs = []
     for name, node in (scene.bodies or {}).items():
+        if node is None or node is False:  # an experiment may drop a scene's body
+            continue
         where = f"scene.bodies.{name}"
         node = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) \
             else dict(node)
