@@ -30,6 +30,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from framework.doc import Doc
 from framework.grid import CHANNEL, Grid
 
 if TYPE_CHECKING:
@@ -44,10 +45,13 @@ class NetworkParams:
     ``lattice`` kind.  The defaults make the paper's counts (920 particles, 4651 links at
     d0 = 5 um for its Figure 2 scene)."""
 
-    d0: float
-    perturbation: float = 0.8
-    cutoff: float = 1.8
-    lattice: str = "hexagonal"
+    d0: float = field(metadata={"doc": Doc("m", "lattice spacing (nearest-neighbour distance)")})
+    perturbation: float = field(default=0.8, metadata={
+        "doc": Doc("1", "standard deviation of the uniform node shift, in d0")})
+    cutoff: float = field(default=1.8, metadata={
+        "doc": Doc("1", "particles closer than cutoff x d0 are linked")})
+    lattice: str = field(default="hexagonal", metadata={
+        "doc": Doc("", "hexagonal: triangular in 2D, FCC in 3D")})
 
 
 @dataclass(frozen=True)

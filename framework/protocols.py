@@ -7,10 +7,12 @@ constructed (the context arguments before the user's settings) and where its set
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
+
+from framework.doc import Doc
 
 if TYPE_CHECKING:  # only for annotations: the core modules import this one
     from framework.network import BodyPiece
@@ -25,9 +27,10 @@ class FluidProperties:
     advection : whether the explicit advection term is included (off where Re << 1).
     """
 
-    rho: float = 998.3
-    nu: float = 1.004e-6
-    advection: bool = True
+    rho: float = field(default=998.3, metadata={"doc": Doc("kg m-3", "density")})
+    nu: float = field(default=1.004e-6, metadata={"doc": Doc("m2 s-1", "kinematic viscosity")})
+    advection: bool = field(default=True, metadata={
+        "doc": Doc("", "include the explicit advection term (off where Re << 1)")})
 
 
 @runtime_checkable

@@ -22,6 +22,7 @@ from typing import Any, Optional  # noqa: UP035 - OmegaConf needs typing generic
 
 from omegaconf import MISSING, OmegaConf
 
+from framework.doc import Doc
 from framework.families import FAMILIES
 from framework.network import NetworkParams
 from framework.protocols import FluidProperties
@@ -32,7 +33,8 @@ def _schema_of(cls: type) -> type:
     typing config nodes (OmegaConf makes frozen dataclasses read-only)."""
     hints = typing.get_type_hints(cls)
     fields = [(f.name, hints[f.name], field(default=MISSING if f.default is dataclasses.MISSING
-                                             else f.default)) for f in dataclasses.fields(cls)]
+                                             else f.default, metadata=f.metadata))
+              for f in dataclasses.fields(cls)]
     return dataclasses.make_dataclass(f"{cls.__name__}Schema", fields)
 
 
@@ -40,41 +42,54 @@ FluidSchema = _schema_of(FluidProperties)
 NetworkSchema = _schema_of(NetworkParams)
 
 
+def _doc(default: Any, unit: str, text: str, factory: bool = False) -> Any:
+    """A schema field with its ``Doc``."""
+    meta = {"doc": Doc(unit, text)}
+    if factory:
+        return field(default_factory=default, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
 @dataclass
 class DomainSchema:
-    kind: str = "channel"  # channel | box
-    Lx: float = MISSING  # m
-    Ly: float | None = None  # m; given for 3D
-    H: float = MISSING  # m
-    Nx: int = MISSING
-    Ny: int | None = None
-    Nz: int = MISSING
+    kind: str = _doc("channel", "", "channel (periodic in x [and y], floor and moving ceiling) "
+                                    "or box (periodic in every direction)")
+    Lx: float = _doc(MISSING, "m", "length along x (periodic)")
+    Ly: float | None = _doc(None, "m", "width along y; giving it (and Ny) makes the domain 3D")
+    H: float = _doc(MISSING, "m", "height: floor to ceiling (a box's length along z)")
+    Nx: int = _doc(MISSING, "", "cells along x")
+    Ny: int | None = _doc(None, "", "cells along y (3D)")
+    Nz: int = _doc(MISSING, "", "cells along z; cells are square: Lx/Nx = H/Nz")
 
 
 @dataclass
 class LidSchema:
-    U: float | None = None  # m/s, constant
-    times: list[float] | None = None  # s, piecewise constant schedule
-    values: list[float] | None = None  # m/s
+    U: float | None = _doc(None, "m s-1", "constant ceiling speed along x")
+    times: list[float] | None = _doc(None, "s", "a piecewise-constant schedule: the times at "
+                                                "which the speed changes")
+    values: list[float] | None = _doc(None, "m s-1", "the speeds from each of those times on")
 
 
 @dataclass
 class SceneSchema:
-    name: str = "scene"
-    domain: DomainSchema = field(default_factory=DomainSchema)
-    fluid: FluidSchema = field(default_factory=FluidSchema)
-    lid: LidSchema = field(default_factory=LidSchema)
-    initial_flow: str = "rest"  # rest | couette
-    network: NetworkSchema | None = None  # defaults for every lattice body
-    bodies: dict[str, Any] = field(default_factory=dict)  # typed per kind: plugin_schema
+    name: str = _doc("scene", "", "the scene's name, in the result's title")
+    domain: DomainSchema = _doc(DomainSchema, "", "the grid", factory=True)
+    fluid: FluidSchema = _doc(FluidSchema, "", "the fluid", factory=True)
+    lid: LidSchema = _doc(LidSchema, "", "the ceiling's speed over time", factory=True)
+    initial_flow: str = _doc("rest", "", "rest, or couette (the linear profile U z/H)")
+    network: NetworkSchema | None = _doc(None, "", "network settings of every lattice body "
+                                                   "(each may override them)")
+    bodies: dict[str, Any] = _doc(dict, "", "the bodies by name, each of a kind (body family)",
+                                  factory=True)
 
 
 @dataclass
 class RunSchema:
-    duration: float = MISSING  # s
-    dt: float = MISSING  # s
-    seed: int = MISSING
-    resume: bool = MISSING
+    duration: float = _doc(MISSING, "s", "simulated time to run (each scene sets it)")
+    dt: float = _doc(MISSING, "s", "time step (each scene sets it; shortened only to land on "
+                                   "output times)")
+    seed: int = _doc(MISSING, "", "seed of the random generator (the network's perturbation)")
+    resume: bool = _doc(MISSING, "", "continue from the checkpoint in the run folder")
     solver: dict[str, Any] = field(default_factory=dict)
     kernel: dict[str, Any] = field(default_factory=dict)
     spring: dict[str, Any] = field(default_factory=dict)
@@ -88,6 +103,8 @@ def _omegaconf_type(annotation: Any) -> Any:
     """An OmegaConf-friendly version of a constructor annotation."""
     if annotation is inspect.Parameter.empty:
         return Any
+    if typing.get_origin(annotation) is typing.Annotated:
+        return _omegaconf_type(typing.get_args(annotation)[0])
     origin = typing.get_origin(annotation)
     args = typing.get_args(annotation)
     if origin in (typing.Union, types.UnionType):

@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
+from typing import Annotated
 
 import numpy as np
 
 from framework.config import check_network
+from framework.doc import Doc
 from framework.errors import ConfigError, ConfigWarning
 from framework.hookspecs import hookimpl
 from framework.network import BodyPiece, BuildContext, NetworkParams, fill_lattice, lattice_nodes
@@ -33,8 +35,11 @@ LEAK_SUPPORTS_WARNING = 0.5
 class Lattice:
     """A lattice-filled shape; see the module docstring."""
 
-    def __init__(self, context: BuildContext, shape: dict, attached: bool = False,
-                 network: dict | None = None):
+    def __init__(self, context: BuildContext,
+                 shape: Annotated[dict, Doc("", "the region to fill: {kind: SHAPE, ...}")],
+                 attached: Annotated[bool, Doc("", "anchored to the floor")] = False,
+                 network: Annotated[dict | None, Doc("", "this body's own network settings "
+                                                         "(d0, perturbation, cutoff)")] = None):
         self.name = context.name
         self.attached = bool(attached)
         self.grid = context.grid

@@ -15,8 +15,11 @@ with ``spring=hookean spring.k=K`` (and ``spring.G=null``) in 2D the link stiffn
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
+from framework.doc import Doc
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.network import BodyPiece, BuildContext, NetworkParams, distances
@@ -31,8 +34,12 @@ class Membrane:
     closed_curve = True
     attached = False
 
-    def __init__(self, context: BuildContext, center: list[float], semi_axes: list[float],
-                 spacing: float = 0.5, rest_length: float | None = 0.0):
+    def __init__(self, context: BuildContext,
+                 center: Annotated[list[float], Doc("m", "centre (x, z)")],
+                 semi_axes: Annotated[list[float], Doc("m", "semi-axes along x and z")],
+                 spacing: Annotated[float, Doc("1", "point spacing in grid cells")] = 0.5,
+                 rest_length: Annotated[float | None, Doc("m", "links' rest length (null: the "
+                                                              "initial spacing)")] = 0.0):
         where = context.where
         if context.dim != 2:
             raise ConfigError(f"{where}: a membrane is a curve in 2D; this scene is 3D")

@@ -10,8 +10,11 @@ stiffening or viscoelastic law breaks where its tension says, not where its stra
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.network import NetworkParams
 from framework.protocols import SpringLaw
@@ -20,8 +23,11 @@ from framework.protocols import SpringLaw
 class ForceBreakage:
     breaks_links = True
 
-    def __init__(self, law: SpringLaw, network: NetworkParams, F_max: float | None = None,
-                 strain: float | None = None):
+    def __init__(self, law: SpringLaw, network: NetworkParams,
+                 F_max: Annotated[float | None, Doc("N m-1", "tension limit (N in 3D); give it "
+                                                             "or strain")] = None,
+                 strain: Annotated[float | None, Doc("1", "the limit as the tension of a d0 link "
+                                                          "at this strain")] = None):
         if (F_max is None) == (strain is None):
             raise ValueError("breakage=force needs exactly one of F_max (N, or N/m in 2D) and "
                              "strain (dimensionless)")

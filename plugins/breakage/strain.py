@@ -7,8 +7,11 @@ rest length is 0 (a zero-rest-length membrane) has no strain and never breaks by
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.network import NetworkParams
 from framework.protocols import SpringLaw
@@ -17,8 +20,11 @@ from framework.protocols import SpringLaw
 class StrainBreakage:
     breaks_links = True
 
-    def __init__(self, law: SpringLaw, network: NetworkParams, factor: float = 2.0,
-                 use_initial_rest: bool = True):
+    def __init__(self, law: SpringLaw, network: NetworkParams,
+                 factor: Annotated[float, Doc("1", "a link breaks once longer than factor x "
+                                                   "its rest length")] = 2.0,
+                 use_initial_rest: Annotated[bool, Doc("", "threshold on the rest length at "
+                                                           "t = 0 (else the current one)")] = True):
         if not factor > 1.0:
             raise ValueError(f"breakage.factor must exceed 1, got {factor}")
         self.factor = float(factor)

@@ -32,9 +32,11 @@ once per (grid, dt) and one inverse transform (``framework.spectral``, shared wi
 from __future__ import annotations
 
 import functools
+from typing import Annotated
 
 import numpy as np
 
+from framework.doc import Doc
 from framework.errors import ConfigError
 from framework.grid import Grid
 from framework.hookspecs import hookimpl
@@ -60,7 +62,8 @@ class FFTSolver:
     sweeps run several processes).
     """
 
-    def __init__(self, grid: Grid, fluid: FluidProperties, workers: int = 1):
+    def __init__(self, grid: Grid, fluid: FluidProperties,
+                 workers: Annotated[int, Doc("", "scipy.fft threads")] = 1):
         self.grid = grid
         self.fluid = fluid
         if workers < 1:

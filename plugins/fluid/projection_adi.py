@@ -77,10 +77,12 @@ Crank-Nicolson member); Chorin (1968), Math. Comp. 22, 745-762; Sherman & Morris
 from __future__ import annotations
 
 import functools
+from typing import Annotated
 
 import numpy as np
 from scipy.linalg import lapack
 
+from framework.doc import Doc
 from framework.errors import ConfigError
 from framework.grid import CHANNEL, Grid
 from framework.hookspecs import hookimpl
@@ -209,7 +211,8 @@ class ProjectionADISolver:
     cells, and right when sweeps run several processes).
     """
 
-    def __init__(self, grid: Grid, fluid: FluidProperties, workers: int = 1):
+    def __init__(self, grid: Grid, fluid: FluidProperties,
+                 workers: Annotated[int, Doc("", "scipy.fft threads for the pressure solve")] = 1):
         self.grid = grid
         self.fluid = fluid
         if workers < 1:

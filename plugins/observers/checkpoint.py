@@ -10,8 +10,10 @@ from it (``framework.checkpoint``).  A run kept in memory (no run folder) writes
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 from framework import checkpoint
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.observers import INTERRUPTED, AnyOf, EveryTime, EveryWall, Observer, RunContext
 from framework.simulation import Simulation
@@ -21,7 +23,11 @@ class Checkpoint(Observer):
     name = "checkpoint"
     order = 20  # after every other observer has recorded the step
 
-    def __init__(self, run: RunContext, interval: float = 0.0, wall_interval: float = 600.0):
+    def __init__(self, run: RunContext,
+                 interval: Annotated[float, Doc("s", "simulated time between checkpoints (0: "
+                                                     "none on this schedule)")] = 0.0,
+                 wall_interval: Annotated[float, Doc("s", "wall-clock time between "
+                                                          "checkpoints (0: none)")] = 600.0):
         if interval < 0 or wall_interval < 0:
             raise ValueError(f"interval={interval} and wall_interval={wall_interval} must be "
                              f">= 0 (0 switches that schedule off)")

@@ -24,9 +24,12 @@ anchor links exert on the floor, ``anchor_force_x`` and ``anchor_force_z`` (``_y
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 import xarray as xr
 
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.metrics import connectivity
 from framework.observers import EverySteps, Observer, RunContext
@@ -39,7 +42,9 @@ EROSION, SLOUGHING = "erosion", "sloughing"
 class Detachment(Observer):
     name = "detachment"
 
-    def __init__(self, run: RunContext, erosion_size: int = 20):
+    def __init__(self, run: RunContext,
+                 erosion_size: Annotated[int, Doc("", "pieces of fewer particles are erosion, "
+                                                      "larger ones sloughing")] = 20):
         if erosion_size < 1:
             raise ValueError(f"erosion_size={erosion_size}: must be >= 1")
         self.erosion_size = int(erosion_size)

@@ -15,10 +15,13 @@ wall_force_x) / A`` (``A = Lx``, per unit depth, in 2D; ``Lx Ly`` in 3D).
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 import xarray as xr
 
 from framework import metrics
+from framework.doc import Doc
 from framework.grid import CHANNEL
 from framework.hookspecs import hookimpl
 from framework.observers import EverySteps, EveryTime, Observer, RunContext
@@ -58,7 +61,11 @@ class Metrics(Observer):
     order = 10  # after the observers whose series it samples
     series_attrs = SERIES_ATTRS
 
-    def __init__(self, run: RunContext, interval: float = 0.0, every: int = 0):
+    def __init__(self, run: RunContext,
+                 interval: Annotated[float, Doc("s", "simulated time between samples (0: "
+                                                     "see every)")] = 0.0,
+                 every: Annotated[int, Doc("", "steps between samples (0 with interval 0: "
+                                               "about 200 per run)")] = 0):
         if interval < 0 or every < 0:
             raise ValueError(f"interval={interval} and every={every} must be >= 0 (0: about "
                              f"{SAMPLES} samples per run)")

@@ -7,10 +7,13 @@ averaged to cell centres, the particle positions (unwrapped) and which links are
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 import xarray as xr
 
 from framework import metrics
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.observers import EveryTime, Observer, RunContext
 from framework.simulation import Simulation
@@ -19,7 +22,9 @@ from framework.simulation import Simulation
 class Snapshots(Observer):
     name = "snapshots"
 
-    def __init__(self, run: RunContext, interval: float = 0.0):
+    def __init__(self, run: RunContext,
+                 interval: Annotated[float, Doc("s", "simulated time between snapshots (0: "
+                                                     "none)")] = 0.0):
         if interval < 0:
             raise ValueError(f"interval={interval}: must be >= 0 (0: none)")
         self.schedule = EveryTime(interval) if interval > 0 else None

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.network import BuildContext
 
 
 class Disk:
-    def __init__(self, context: BuildContext, center: list[float], radius: float):
+    def __init__(self, context: BuildContext,
+                 center: Annotated[list[float], Doc("m", "centre, one number per axis")],
+                 radius: Annotated[float, Doc("m", "radius")]):
         dim = context.dim
         self.center = np.asarray(center, dtype=float)
         self.radius = float(radius)

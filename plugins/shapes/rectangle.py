@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.network import BuildContext
 
 
 class Rectangle:
-    def __init__(self, context: BuildContext, lower: list[float], upper: list[float]):
+    def __init__(self, context: BuildContext,
+                 lower: Annotated[list[float], Doc("m", "lower corner, one number per axis")],
+                 upper: Annotated[list[float], Doc("m", "upper corner")]):
         dim = context.dim
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.network import BuildContext
 
 
 class Union:
-    def __init__(self, context: BuildContext, parts: dict):
+    def __init__(self, context: BuildContext,
+                 parts: Annotated[dict, Doc("", "the shapes by name: {NAME: {kind: SHAPE, "
+                                                "...}}")]):
         if not parts:
             raise ValueError("union needs at least one part")
         self.parts = [context.make("shape", dict(spec), f"{context.where}.parts.{name}")

@@ -15,9 +15,12 @@ stiffness per unit length ``K`` and ``kappa = K / ds`` in 2D).  ``k_over_d0`` wi
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
 from framework.calibration import modulus_coefficient, per_link
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.network import NetworkParams
 
@@ -26,8 +29,13 @@ CALIBRATED_LATTICES = ("hexagonal",)
 
 
 class Hookean:
-    def __init__(self, dim: int, network: NetworkParams, G: float | None = 1.0,
-                 k_over_d0: float | None = None, k: float | None = None):
+    def __init__(self, dim: int, network: NetworkParams,
+                 G: Annotated[float | None, Doc("Pa", "shear modulus of the network (through "
+                                                      "the measured calibration)")] = 1.0,
+                 k_over_d0: Annotated[float | None, Doc("Pa", "the paper's k / d0 (its Table 1: "
+                                                              "66.75); wins over k and G")] = None,
+                 k: Annotated[float | None, Doc("kg s-2", "the paper's raw link coefficient "
+                                                          "(a membrane's K); wins over G")] = None):
         d0 = network.d0
         if k_over_d0 is not None:
             k = float(k_over_d0) * d0

@@ -31,9 +31,12 @@ coupling unstable whatever ``dt`` is (the relative velocity it resists reverses 
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
 from framework.calibration import per_link
+from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.network import NetworkParams
 
@@ -48,8 +51,12 @@ def relaxation_weights(elapsed: float, relaxation_time: float) -> tuple[float, f
 
 
 class Jeffreys:
-    def __init__(self, dim: int, network: NetworkParams, G: float = 1.0,
-                 relaxation_time: float = 1080.0, viscosity: float = 0.0):
+    def __init__(self, dim: int, network: NetworkParams,
+                 G: Annotated[float, Doc("Pa", "shear modulus of the network")] = 1.0,
+                 relaxation_time: Annotated[float, Doc("s", "lambda: the rest length relaxes "
+                                                            "toward the length")] = 1080.0,
+                 viscosity: Annotated[float, Doc("Pa s", "the network's dashpot viscosity (0: a "
+                                                         "Maxwell link)")] = 0.0):
         if not G > 0:
             raise ValueError(f"jeffreys needs G > 0 (Pa), got {G}")
         if not relaxation_time > 0:
