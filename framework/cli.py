@@ -93,19 +93,21 @@ def _flags(args: list[str]) -> set[str]:
 
 def _job_overrides(args: list[str]) -> list[list[str]]:
     """The overrides of every job the command line would run: one for a single run, the
-    product of the sweep's values for a sweep (``framework.sweeps``)."""
+    product of the sweep's values for a sweep (``framework.sweeps``).  Of Hydra's own
+    overrides only ``hydra.searchpath`` (more config folders) changes what a job composes."""
     overrides = [a for a in args if not a.startswith("-")]
     fixed, swept = sweeps.split(overrides)
+    search = [o for o in fixed if sweeps.key_of(o) == "hydra.searchpath"]
     hydra_cfg = api.compose(fixed, return_hydra_config=True).hydra
     multirun = bool(_flags(args) & {"-m", "--multirun"}) or \
         str(hydra_cfg.mode) == str(RunMode.MULTIRUN)
     if not multirun:
         if swept:  # Hydra refuses these without --multirun; let it say so
             api.compose(overrides)
-        return [[o for o in fixed if not sweeps.is_hydra(o)]]
+        return [[o for o in fixed if not sweeps.is_hydra(o)] + search]
     params = hydra_cfg.sweeper.params
     params = OmegaConf.to_container(params, resolve=True) if params is not None else {}
-    return sweeps.expand(overrides, params)
+    return [job + search for job in sweeps.expand(overrides, params)]
 
 
 def check_jobs(args: list[str]) -> None:

@@ -50,3 +50,59 @@ def test_every_core_setting_declares_its_meaning(schema):
     for f in dataclasses.fields(schema):
         if f.name not in groups:
             assert "doc" in f.metadata and f.metadata["doc"].text, f"{schema.__name__}.{f.name}"
+
+
+def guide_blocks(path: Path) -> list[tuple[str, str, str | None]]:
+    """(kind, code, expected output) for every block of the guide that runs: ``bash`` and
+    ``python`` blocks (``no-test`` ones are left out), each with the ``text`` block that
+    follows it, if any."""
+    import re
+
+    blocks = re.findall(r"```([a-z]+)([^\n]*)\n(.*?)```", path.read_text(), flags=re.S)
+    out = []
+    for i, (kind, flags, code) in enumerate(blocks):
+        if kind not in ("bash", "python") or "no-test" in flags:
+            continue
+        follow = blocks[i + 1] if i + 1 < len(blocks) else None
+        expected = follow[2] if follow and follow[0] == "text" else None
+        out.append((kind, code, expected))
+    return out
+
+
+def run_guide(folder: Path, check: bool = True) -> list[str]:
+    """Run the guide's blocks in order in ``folder`` (with ``.venv`` there pointing at this
+    environment); the outputs of the python blocks."""
+    import contextlib
+    import io
+    import os
+    import subprocess
+    import sys
+
+    (folder / ".venv").symlink_to(Path(sys.executable).parent.parent)
+    namespace: dict = {}
+    outputs = []
+    here = os.getcwd()
+    os.chdir(folder)
+    try:
+        for kind, code, expected in guide_blocks(ROOT / "docs" / "guide.md"):
+            if kind == "bash":
+                done = subprocess.run(["bash", "-euo", "pipefail", "-c", code], cwd=folder,
+                                      capture_output=True, text=True, timeout=600)
+                assert done.returncode == 0, f"{code}\n{done.stdout}\n{done.stderr}"
+                continue
+            printed = io.StringIO()
+            with contextlib.redirect_stdout(printed):
+                exec(compile(code, "guide.md", "exec"), namespace)  # noqa: S102
+            outputs.append(printed.getvalue())
+            if check and expected is not None:
+                assert printed.getvalue().rstrip() == expected.rstrip(), \
+                    f"{code}\nprinted:\n{printed.getvalue()}\nthe guide shows:\n{expected}"
+    finally:
+        os.chdir(here)
+    return outputs
+
+
+def test_the_guide_runs_as_written(tmp_path):
+    """Every command and code block of docs/guide.md, in order, in a fresh folder; each python
+    block prints what the guide shows under it."""
+    run_guide(tmp_path)
