@@ -186,10 +186,15 @@ def test_fcc_cutoff_1_8_shear_modulus():
 
 
 def test_calibration_slab_fcc_nearest_neighbours():
-    """framework.calibration.slab_modulus against C = 1/sqrt(2).  Its slab is 10 d0 wide, which
-    holds 7 cube edges (9.90 d0): the periodic lattice has a seam in x and in y, and the node
-    density per unit area is (7 sqrt(2) / 10)^2 = 0.980 of the perfect lattice's, so the slab
-    is softer by up to that 2 % (measured 1.1 %).  A wrong orientation ([111] along z gives
-    (C11 - C12 + C44) / 3 = 0.47) or shell (7/sqrt 2) is far outside."""
-    measured = slab_modulus(3, NetworkParams(d0=1.0, perturbation=0.0, cutoff=1.1), seed=0)
-    assert measured == pytest.approx(1.0 / SQ2, rel=0.02)
+    """framework.calibration.slab_modulus against C = 1/sqrt(2), and 7/sqrt(2) with the third
+    shell (cutoff 1.8).  Its slab is a whole number of cube edges wide (7 x 7, cells of half an
+    edge), so the periodic lattice has no seam and an unperturbed lattice deforms affinely:
+    exact but for the 1e-9 kappa regularisation of floppy modes and the fit (measured 1.5e-7;
+    bound 1e-6) and, with the longer links, the loaded top and anchored base reaching into the
+    fit band (measured 1.0e-4; bound 1e-3).  A slab with a seam (the old 10 d0 one: 1.1 % and
+    10 % low), a wrong orientation ([111] along z gives (C11 - C12 + C44) / 3 = 0.47) or a
+    missing shell is far outside."""
+    nearest = slab_modulus(3, NetworkParams(d0=1.0, perturbation=0.0, cutoff=1.1), seed=0)
+    assert nearest == pytest.approx(1.0 / SQ2, rel=1e-6)
+    third = slab_modulus(3, NetworkParams(d0=1.0, perturbation=0.0, cutoff=1.8), seed=0)
+    assert third == pytest.approx(7.0 / SQ2, rel=1e-3)
