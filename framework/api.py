@@ -224,9 +224,9 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
     the observers write: the figure, checkpoints) into ``outdir`` when given.
 
     ``resume=true`` continues from the checkpoint found in ``outdir``.  A run interrupted by
-    Ctrl-C, SIGTERM or SIGUSR1 stops at the end of the step under way and still returns (and
-    writes) what it has, with the attributes ``complete = 0`` and ``interrupted_by`` (the
-    signal's name), and leaves a checkpoint.
+    Ctrl-C, SIGTERM or a submitit preemption signal (SIGUSR1, SIGUSR2) stops at the end of the
+    step under way and still returns (and writes) what it has, with the attributes
+    ``complete = 0`` and ``interrupted_by`` (the signal's name), and leaves a checkpoint.
     """
     registry = registry or default_registry()
     spec = resolve(cfg, registry)

@@ -11,8 +11,8 @@ on).  Ctrl-C, and SIGTERM (what a scheduler sends before it kills a job), write 
 the partial result, print the command that resumes the run and exit with 130 (143).  In a
 sweep, a job whose checkpoint for the same config exists resumes from it and a job whose
 complete result exists is skipped, so re-running a sweep into the same ``hydra.sweep.dir``
-finishes what is left; a job the submitit launcher's scheduler preempts or times out (SIGUSR1)
-checkpoints, is requeued by submitit and resumes.
+finishes what is left; a job the submitit launcher's scheduler preempts or times out (SIGUSR2,
+or SIGUSR1) checkpoints, is requeued by submitit and resumes.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from framework import api, checkpoint, sweeps
 from framework.config import did_you_mean
 from framework.errors import ConfigError, ConfigWarning, SimulationUnstable
 from framework.registry import default_registry
+from framework.simulation import PREEMPTION_SIGNALS
 
 log = logging.getLogger("biofilm_ib")
 ERROR_FILE = "error.txt"
@@ -177,7 +178,9 @@ def _task(cfg: DictConfig) -> None:
         ckpt = outdir / checkpoint.CHECKPOINT_NAME
         if checkpoint.belongs_to(ckpt, api.config_yaml(cfg)):
             cfg.resume = True  # a requeued or re-run job goes on from where it was
-    requeue = signal.getsignal(signal.SIGUSR1) if hasattr(signal, "SIGUSR1") else None
+    # the handlers the run displaces while it runs: submitit's requeue, in a submitit job
+    requeue = {name: signal.getsignal(getattr(signal, name)) for name in PREEMPTION_SIGNALS
+               if hasattr(signal, name)}
     try:
         ds = api.run(cfg, outdir, progress=False if sweeping else None)
     except (ConfigError, SimulationUnstable) as exc:
@@ -199,8 +202,8 @@ def _task(cfg: DictConfig) -> None:
     print(f"{PROGRAM}: interrupted ({signum.name}) at t = {float(ds.time.values[-1]):.6g} s, "
           f"step {ds.attrs['steps']}; the checkpoint and the partial result are in {outdir}; "
           f"continue with: {how}", file=sys.stderr)
-    if signum.name == "SIGUSR1" and callable(requeue):  # submitit's: requeue the job, exit
-        requeue(signum, None)
+    if callable(requeue.get(signum.name)):  # submitit's: requeue the job, then exit
+        requeue[signum.name](signum, None)
     sys.exit(128 + signum)
 
 

@@ -93,8 +93,11 @@ class StepReport:
     broken: np.ndarray
 
 
-#: the signals that ask a run to stop: Ctrl-C, a scheduler's SIGTERM, submitit's preemption
-STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGUSR1")
+#: the signals that ask a run to stop: Ctrl-C, a scheduler's SIGTERM, and the preemption and
+#: time-out signals of the submitit launchers (SIGUSR2 by default, SIGUSR1 in older versions)
+STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGUSR1", "SIGUSR2")
+#: the ones after which the handler they displaced (submitit's requeue) is called
+PREEMPTION_SIGNALS = ("SIGUSR1", "SIGUSR2")
 
 
 class Interrupted(KeyboardInterrupt):
@@ -107,9 +110,9 @@ class Interrupted(KeyboardInterrupt):
 
 @contextlib.contextmanager
 def stop_between_steps(sim: Simulation) -> Iterator[None]:
-    """While ``sim`` runs in the main thread, Ctrl-C, SIGTERM and SIGUSR1 ask its loop to stop
-    at the end of the step under way (a checkpoint of a half-done step would not resume
-    exactly); a second Ctrl-C stops at once."""
+    """While ``sim`` runs in the main thread, the ``STOP_SIGNALS`` ask its loop to stop at the
+    end of the step under way (a checkpoint of a half-done step would not resume exactly); a
+    second Ctrl-C stops at once."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return

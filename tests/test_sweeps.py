@@ -115,3 +115,28 @@ def test_the_slurm_example_config_composes():
     for line in ("partition: compute", "timeout_min: 240", "mem_gb: 4", "array_parallelism: 64",
                  "max_num_timeout: 3", "SlurmLauncher"):
         assert line in done.stdout, line
+
+
+@pytest.mark.slow
+def test_a_timed_out_submitit_job_is_requeued_and_resumes_from_its_checkpoint(tmp_path):
+    """submitit_local with a one-minute limit: 30 s in (its signal delay) submitit sends its
+    time-out signal; the run stops between two steps, checkpoints, hands over to submitit,
+    which requeues it; the requeued job resumes from the checkpoint and finishes.  The result
+    equals an uninterrupted run's.  About 80 s."""
+    job = ["scene=floc_shear", "duration=15", "observers.figure=false",
+           "observers.checkpoint.wall_interval=0"]
+    path, done = _sweep(tmp_path, "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=1",
+                        "spring.G=1,2", *job[1:])
+    assert done.returncode == 0, done.stderr
+    log = (path / "0" / "biofilm-ib.log").read_text()
+    assert "interrupted (SIGUSR2)" in log and "resuming from" in log
+    ds = framework.collect(path)
+    assert list(ds.status.values) == ["complete", "complete"]
+    reference = subprocess.run([CLI, *job, "spring.G=1", "observers.progress=false",
+                                "hydra.run.dir=reference"], cwd=tmp_path, capture_output=True,
+                               text=True, timeout=600)
+    assert reference.returncode == 0, reference.stderr
+    with xr.open_dataset(path / "0" / "result.nc") as a, \
+            xr.open_dataset(tmp_path / "reference" / "result.nc") as b:
+        assert a.attrs["resumed"] >= 1
+        xr.testing.assert_identical(a.drop_attrs(deep=False), b.drop_attrs(deep=False))
