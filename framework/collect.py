@@ -177,6 +177,7 @@ def collect(path: str | os.PathLike) -> xr.Dataset:
                        {"long_name": "the error line of a failed run"})
     coords["job_dir"] = ("run", np.array([str(sweep_dir / str(r)) for r in runs],
                                          dtype=object), {"long_name": "the job's run folder"})
+    data = data.drop_vars([k for k in keys if k in data.data_vars])  # the setting itself wins
     data = data.assign_coords(coords)
     if events:
         data = xr.merge([data, xr.concat(events, dim="event", data_vars="all",

@@ -1,8 +1,9 @@
 """Sweeps end to end: run through each launcher, gathered by the collector, read by pandas.
 
-The 2 x 2 sweep has one job that cannot succeed (springs far too stiff for the time step: the
-run stops unstable at its first step), so the collector must tell complete from failed runs and
-keep the failed run's error line.
+The 2 x 2 sweep (spring.G = 1, 100 Pa; dt = 2.5e-4, 2e-5 s) has one job that cannot succeed:
+G = 100 Pa at dt = 2.5e-4 s is far beyond the explicit springs' stability (the run stops
+unstable at its first step; at dt = 2e-5 s it is stable), so the collector must tell complete
+from failed runs and keep the failed run's error line.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def _sweep(tmp_path, *args) -> Path:
 @pytest.fixture(scope="module")
 def sweep_2x2(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("sweep")
-    path, done = _sweep(tmp, "spring.G=1,1e4", "kernel=peskin3,peskin4")
+    path, done = _sweep(tmp, "spring.G=1,100", "dt=2.5e-4,2e-5")
     assert done.returncode != 0  # a job failed: the sweep says so, the others went on
     return path
 
@@ -41,36 +42,41 @@ def sweep_2x2(tmp_path_factory):
 def test_the_collector_gathers_a_sweep_with_typed_settings_and_statuses(sweep_2x2):
     ds = framework.collect(sweep_2x2)
     assert ds.sizes["run"] == 4 and list(ds.run.values) == [0, 1, 2, 3]
-    assert ds["spring.G"].dtype == float and list(ds["spring.G"].values) == [1, 1, 1e4, 1e4]
-    assert list(ds.kernel.values) == ["peskin3", "peskin4", "peskin3", "peskin4"]
-    assert list(ds.status.values) == ["complete", "complete", "failed", "failed"]
+    assert list(ds["spring.G"].values) == [1, 1, 100, 100]
+    assert ds.dt.dtype == float and list(ds.dt.values) == [2.5e-4, 2e-5, 2.5e-4, 2e-5]
+    assert list(ds.status.values) == ["complete", "complete", "failed", "complete"]
     assert ds.error.values[2].startswith("SimulationUnstable: the run went unstable")
-    assert ds.attrs["swept"] == "spring.G kernel"
-    # the complete runs share one time axis: 41 samples of the 0.01 s run
-    assert ds.sizes["time"] == 41
-    assert np.all(np.isfinite(ds.kinetic_energy.values[:2]))
-    assert np.all(np.isnan(ds.kinetic_energy.values[2:]))
+    assert ds.attrs["swept"] == "spring.G dt"
+    # the runs' samples: 41 at dt = 2.5e-4 s, 201 (about 200 per run) at 2e-5 s; one axis
+    with xr.open_dataset(sweep_2x2 / "0" / "result.nc") as a, \
+            xr.open_dataset(sweep_2x2 / "1" / "result.nc") as b:
+        union = np.union1d(a.time.values, b.time.values)
+    np.testing.assert_array_equal(ds.time.values, union)
+    assert np.isfinite(ds.kinetic_energy.values[0]).sum() == 41
+    assert np.all(np.isnan(ds.kinetic_energy.values[2]))
     # the runs' own numbers, against the jobs' own files
     with xr.open_dataset(sweep_2x2 / "1" / "result.nc") as one:
-        np.testing.assert_array_equal(ds.elastic_energy.values[1], one.elastic_energy.values)
+        np.testing.assert_array_equal(ds.elastic_energy.sel(run=1, time=one.time).values,
+                                      one.elastic_energy.values)
         assert float(ds.wall_clock_seconds[1]) == one.attrs["wall_clock_seconds"]
 
 
 def test_to_frame_gives_one_row_per_run_or_per_run_and_time(sweep_2x2):
     ds = framework.collect(sweep_2x2)
     final = framework.to_frame(ds)
-    assert list(final.columns[:5]) == ["run", "spring.G", "kernel", "status", "error"]
+    assert list(final.columns[:5]) == ["run", "spring.G", "dt", "status", "error"]
     for column in ("first_detachment_time", "detached_fraction", "eroded_fraction",
                    "sloughed_fraction", "peak_anchor_force", "broken_links",
                    "wall_clock_seconds"):
         assert column in final.columns, column
-    assert len(final) == 4 and final["spring.G"].dtype == float
-    assert final.loc[final.status == "complete", "broken_links"].tolist() == [0, 0]
+    assert len(final) == 4 and final["dt"].dtype == float
+    assert final.loc[final.status == "complete", "broken_links"].tolist() == [0, 0, 0]
     assert final.loc[final.status == "failed", "detached_fraction"].isna().all()
-    table = final.groupby("kernel")["wall_clock_seconds"].count()  # what a user would do
-    assert table.to_dict() == {"peskin3": 1, "peskin4": 1}
+    table = final.groupby("spring.G")["wall_clock_seconds"].count()  # what a user would do
+    assert table.to_dict() == {1: 2, 100: 1}
     every = framework.to_frame(ds, at="all")
-    assert len(every) == 4 * 41 and {"run", "time", "spring.G", "elastic_energy"} <= set(every)
+    assert len(every) == 4 * ds.sizes["time"]
+    assert {"run", "time", "spring.G", "elastic_energy"} <= set(every)
     with pytest.raises(ValueError, match="allowed are"):
         framework.to_frame(ds, at="last")
 
@@ -83,12 +89,12 @@ def test_a_missing_job_is_reported_and_the_command_writes_the_file(sweep_2x2, tm
                            str(tmp_path / "sweep.csv")], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0, done.stderr
-    assert "4 runs (1 complete, 2 failed, 1 missing)" in done.stdout
+    assert "4 runs (2 complete, 1 failed, 1 missing)" in done.stdout
     with xr.open_dataset(tmp_path / "sweep.nc") as ds:
-        assert list(ds.status.values) == ["complete", "missing", "failed", "failed"]
-        assert ds.kernel.values[1] == "peskin4"  # known from the sweep's definition
+        assert list(ds.status.values) == ["complete", "missing", "failed", "complete"]
+        assert ds.dt.values[1] == 2e-5  # known from the sweep's definition
     table = pd.read_csv(tmp_path / "sweep.csv")
-    assert list(table.status) == ["complete", "missing", "failed", "failed"]
+    assert list(table.status) == ["complete", "missing", "failed", "complete"]
     bad = subprocess.run([COLLECT, str(tmp_path / "nowhere")], capture_output=True, text=True,
                          timeout=60)
     assert bad.returncode == 2 and "no such sweep folder" in bad.stderr
