@@ -24,14 +24,17 @@ def interrupt_at(monkeypatch, step: int) -> None:
     monkeypatch.setattr(Simulation, "advance", interrupted)
 
 
-def kill_after_first_checkpoint(command: list, run_dir: Path, **popen) -> Path:
-    """Start ``command``, SIGKILL it as soon as ``run_dir`` holds a checkpoint; the checkpoint's
-    path.  Fails if the run finished before it could be killed."""
+def kill_after_first_checkpoint(command: list, run_dir: Path, wait_for: str =
+                                checkpoint.CHECKPOINT_NAME, **popen) -> Path:
+    """Start ``command``, SIGKILL it as soon as ``run_dir`` holds the file ``wait_for`` (the
+    first checkpoint; ``checkpoint.PREVIOUS_NAME`` for the second); the checkpoint's path.
+    Fails if the run finished before it could be killed."""
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             **popen)
     ckpt = run_dir / checkpoint.CHECKPOINT_NAME
     deadline = time.monotonic() + 120
-    while not ckpt.exists() and proc.poll() is None and time.monotonic() < deadline:
+    while not (run_dir / wait_for).exists() and proc.poll() is None \
+            and time.monotonic() < deadline:
         time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait()

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
-from interruptions import interrupt_at
+from interruptions import interrupt_at, kill_after_first_checkpoint
 
 import framework
 from framework import checkpoint
@@ -190,15 +190,9 @@ def test_a_damaged_checkpoint_costs_one_interval_and_none_readable_is_one_line(t
     run_dir = tmp_path / "run"
     args = [*LONG, "duration=0.2", "observers.checkpoint.interval=0.05",
             f"hydra.run.dir={run_dir}"]
-    proc = _start(args, tmp_path)
-    path = run_dir / checkpoint.CHECKPOINT_NAME
-    previous = run_dir / checkpoint.PREVIOUS_NAME
-    deadline = time.monotonic() + 60
-    while not previous.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert path.exists() and previous.exists()
+    path = kill_after_first_checkpoint([CLI, *args], run_dir, wait_for=checkpoint.PREVIOUS_NAME,
+                                       cwd=tmp_path)
+    assert (run_dir / checkpoint.PREVIOUS_NAME).exists()
     path.write_bytes(path.read_bytes()[:1000])  # a truncated copy
     resumed = _cli([*args, "resume=true"], tmp_path)
     assert resumed.returncode == 0, resumed.stderr
