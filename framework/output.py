@@ -68,7 +68,11 @@ def write_atomic(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     try:
-        ds.to_netcdf(tmp, engine="netcdf4")
+        # every array of more than one dimension (the snapshots, the link table) is compressed
+        encoding = {name: {"zlib": True, "complevel": 4, "shuffle": True}
+                    for name, var in ds.variables.items()
+                    if var.ndim >= 2 and var.dtype.kind in "biuf"}
+        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
         os.replace(tmp, path)
     finally:
         if tmp.exists():

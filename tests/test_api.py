@@ -48,9 +48,32 @@ def test_run_returns_and_writes_the_documented_dataset(tmp_path):
     assert float(ds.max_divergence.max()) < 1e-10 * 1e-3 / 4.6875e-6
 
 
-def test_no_snapshot_variables_unless_asked():
+def test_one_final_snapshot_by_default_and_none_when_asked():
+    """The default keeps the end (a result can be redrawn); final=false keeps nothing."""
     ds = framework.run(framework.compose(QUICK), progress=False)
+    np.testing.assert_allclose(ds.snapshot_time.values, [0.005])
+    assert ds.position.dims == ("snapshot_time", "particle", "axis")
+    assert ds.particle_attached.values[0].sum() == ds.attrs["initially_attached_particles"]
+    assert "force_x" not in ds  # only with observers.snapshots.force=true
+    ds = framework.run(framework.compose(QUICK + ["observers.snapshots.final=false"]),
+                       progress=False)
     assert "snapshot_time" not in ds.coords and "position" not in ds
+
+
+def test_snapshots_can_hold_the_force_density_in_single_precision():
+    """The spread force density integrates to the particles' total force less what the walls
+    take (wall_force_x; the ghost reflection): the grid receives exactly the rest."""
+    ds = framework.run(framework.compose(QUICK + ["observers.snapshots.force=true",
+                                                  "observers.snapshots.precision=single"]),
+                       progress=False)
+    assert ds.force_x.dtype == np.float32 and ds.velocity_x.dtype == np.float32
+    assert ds.position.dtype == np.float64
+    h = 600e-6 / 128
+    total = float(ds.force_x.values[-1].astype(float).sum()) * h * h
+    # the particles' x force is -anchor_force_x (internal links cancel); float32 rounding
+    # of ~1e4 cells of ~1e-2 N/m^3 leaves a relative 1e-6 of the sum
+    expected = -float(ds.anchor_force_x[-1]) - float(ds.wall_force_x[-1])
+    assert total == pytest.approx(expected, rel=1e-4, abs=1e-12)
 
 
 def test_couette_scene_reaches_the_series_solution():

@@ -1,8 +1,12 @@
-"""``snapshots``: the flow and the particles every ``interval`` seconds of simulated time.
+"""``snapshots``: the flow and the particles at chosen times, and always at the end.
 
-At t = 0, at every multiple of ``interval`` (landed on exactly) and at the end: the velocity
-averaged to cell centres, the particle positions (unwrapped) and which links are intact.
-``interval = 0`` (the default) takes none.
+At t = 0 and every multiple of ``interval`` seconds of simulated time (landed on exactly; 0:
+none on that schedule), and at the end when ``final`` (the default, so that a result can be
+redrawn: ``biofilm-ib-plot``): the velocity averaged to cell centres, the particle positions
+(unwrapped), which links are intact and which particles are still attached to the floor, and,
+with ``force``, the force density the particles spread on the grid (averaged to cell centres).
+``precision = "single"`` stores the fields as float32 (half the size; positions stay double).
+The result file compresses them (zlib).
 """
 
 from __future__ import annotations
@@ -15,8 +19,11 @@ import xarray as xr
 from framework import metrics
 from framework.doc import Doc
 from framework.hookspecs import hookimpl
-from framework.observers import EveryTime, Observer, RunContext
+from framework.metrics import connectivity
+from framework.observers import EveryTime, Observer, RunContext, Schedule
 from framework.simulation import Simulation
+
+PRECISIONS = {"double": np.float64, "single": np.float32}
 
 
 class Snapshots(Observer):
@@ -24,27 +31,44 @@ class Snapshots(Observer):
 
     def __init__(self, run: RunContext,
                  interval: Annotated[float, Doc("s", "simulated time between snapshots (0: "
-                                                     "none)")] = 0.0):
+                                                     "none on this schedule)")] = 0.0,
+                 final: Annotated[bool, Doc("", "also one at the end of the run")] = True,
+                 force: Annotated[bool, Doc("", "also the spread force density (N m-3)")] = False,
+                 precision: Annotated[str, Doc("", "double or single (float32 fields)")] =
+                 "double"):
         if interval < 0:
             raise ValueError(f"interval={interval}: must be >= 0 (0: none)")
-        self.schedule = EveryTime(interval) if interval > 0 else None
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision={precision!r}: allowed are 'double', 'single'")
+        self.interval, self.force, self.dtype = interval, bool(force), PRECISIONS[precision]
+        if interval > 0:
+            self.schedule = EveryTime(interval, at_end=final)
+        else:
+            self.schedule = Schedule() if final else None  # due at the final step only
         self.time: list[float] = []
         self.frames: dict[str, list[np.ndarray]] = {}
 
     def start(self, sim: Simulation, resumed: bool) -> None:
-        if self.schedule is not None and not resumed:
+        if self.interval > 0 and not resumed:
             self.observe(sim)
 
     def observe(self, sim: Simulation) -> None:
-        state = sim.state
+        state, grid, net = sim.state, sim.grid, sim.network
         self.time.append(state.t)
-        names = tuple(f"velocity_{a}" for a in sim.grid.axis_names)
-        for name, field in zip(names, metrics.centred_velocity(sim.grid, state.velocity),
-                               strict=True):
-            self.frames.setdefault(name, []).append(field.copy())
-        if sim.network is not None:
+        fields = {f"velocity_{a}": u for a, u in zip(
+            grid.axis_names, metrics.centred_velocity(grid, state.velocity), strict=True)}
+        if self.force and net is not None:
+            particle = sim.state_forces().point_forces(net)[: net.n_particles]
+            density = sim.weights(state.positions).spread(particle)
+            fields.update({f"force_{a}": f for a, f in zip(
+                grid.axis_names, metrics.centred_velocity(grid, density), strict=True)})
+        for name, field in fields.items():
+            self.frames.setdefault(name, []).append(field.astype(self.dtype))
+        if net is not None:
             self.frames.setdefault("position", []).append(state.positions.copy())
             self.frames.setdefault("link_intact", []).append(state.links.alive.astype(np.int8))
+            _, attached = connectivity(net, state.links.alive)
+            self.frames.setdefault("particle_attached", []).append(attached.astype(np.int8))
 
     def contribution(self, sim: Simulation) -> xr.Dataset:
         if not self.time:
@@ -53,9 +77,15 @@ class Snapshots(Observer):
         centre_dims = tuple(reversed(grid.axis_names))  # ("z", "x") or ("z", "y", "x")
         data = {}
         for axis in grid.axis_names:
-            name = f"velocity_{axis}"
-            data[name] = (("snapshot_time",) + centre_dims, np.stack(self.frames[name]),
-                          {"units": "m s-1", "long_name": f"{axis} velocity at cell centres"})
+            data[f"velocity_{axis}"] = (("snapshot_time",) + centre_dims,
+                                        np.stack(self.frames[f"velocity_{axis}"]),
+                                        {"units": "m s-1",
+                                         "long_name": f"{axis} velocity at cell centres"})
+            if f"force_{axis}" in self.frames:
+                data[f"force_{axis}"] = (("snapshot_time",) + centre_dims,
+                                         np.stack(self.frames[f"force_{axis}"]),
+                                         {"units": "N m-3", "long_name": f"{axis} force density "
+                                          "the particles spread, at cell centres"})
         if "position" in self.frames:
             data["position"] = (("snapshot_time", "particle", "axis"),
                                 np.stack(self.frames["position"]),
@@ -63,6 +93,10 @@ class Snapshots(Observer):
                                                             "along periodic directions)"})
             data["link_intact"] = (("snapshot_time", "link"), np.stack(self.frames["link_intact"]),
                                    {"long_name": "1 if the link is intact"})
+            data["particle_attached"] = (("snapshot_time", "particle"),
+                                         np.stack(self.frames["particle_attached"]),
+                                         {"long_name": "1 if the particle has a path of intact "
+                                                       "links to the floor"})
         coords = {"snapshot_time": ("snapshot_time", np.asarray(self.time),
                                     {"units": "s", "long_name": "time of snapshot"})}
         return xr.Dataset(data, coords=coords)
