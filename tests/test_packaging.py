@@ -26,9 +26,10 @@ def test_every_source_and_config_folder_is_a_listed_package():
     listed = set(setuptools["packages"])
     assert setuptools["package-dir"] == {"framework.configs": "configs"}
     code = _folders("framework", ".py") | _folders("plugins", ".py")
-    configs = {"framework." + name for name in _folders("configs", ".yaml")}
+    configs = {"framework." + name for name in _folders("configs", ".yaml")
+               | _folders("configs", ".png")}
     assert code | configs <= listed, sorted((code | configs) - listed)
-    assert "*.yaml" in setuptools["package-data"]["*"]
+    assert {"*.yaml", "*.png"} <= set(setuptools["package-data"]["*"])
 
 
 def test_the_configs_are_found_through_the_package():

@@ -1,7 +1,7 @@
 """A third-party observer from an entry-point package, used end to end through the command line.
 
-The package is tests/third_party/tip_observer (``tip``: the mean height of the highest particles and
-its running maximum).  As in tests/test_third_party_plugin.py, installing it would need a build;
+The package is tests/third_party/summit_observer (``summit``: the mean height of the highest
+particles and its running maximum).  As in tests/test_third_party_plugin.py, installing it would need a build;
 instead the distribution metadata pip would write, taken from its pyproject.toml, is laid in a
 folder on PYTHONPATH: exactly what importlib.metadata and pluggy read.
 """
@@ -23,10 +23,10 @@ from interruptions import kill_after_first_checkpoint
 from framework import checkpoint
 from framework.state import decode
 
-PACKAGE = Path(__file__).resolve().parent / "third_party" / "tip_observer"
+PACKAGE = Path(__file__).resolve().parent / "third_party" / "summit_observer"
 BIN = Path(sys.executable).parent
 PROJECT = tomllib.loads((PACKAGE / "pyproject.toml").read_text())["project"]
-DIST = f"{PROJECT['name']}=={PROJECT['version']}"  # tip-observer==0.1
+DIST = f"{PROJECT['name']}=={PROJECT['version']}"  # summit-observer==0.1
 #: attributes that record how a run was carried out, not what it computed
 PROVENANCE = ("history", "wall_clock_seconds", "resumed")
 
@@ -65,22 +65,22 @@ def test_listed_with_its_distribution(plugin_env):
         elif line.endswith(":"):
             family = line[:-1]
             families[family] = []
-    assert "tip" in families["observers"]
-    assert [f for f, names in families.items() if "tip" in names] == ["observers"]
+    assert "summit" in families["observers"]
+    assert [f for f, names in families.items() if "summit" in names] == ["observers"]
     assert listing.splitlines()[-1] == f"third-party distributions: {DIST}"
 
 
 def test_runs_records_its_series_and_attributes(tmp_path, plugin_env):
-    done = _cli(["+observers=tip", "observers.tip.top=3", "duration=0.005",
+    done = _cli(["+observers=summit", "observers.summit.top=3", "duration=0.005",
                  "observers.snapshots.interval=0.005", "observers.figure=false",
                  "hydra.run.dir=run"], tmp_path, plugin_env)
     assert done.returncode == 0, done.stderr
     with xr.open_dataset(tmp_path / "run" / "result.nc") as ds:
         assert DIST in ds.attrs["third_party_plugins"]
-        assert ds.attrs["tip_top"] == 3 and "top: 3" in ds.attrs["config"]
-        height = ds.tip_height
+        assert ds.attrs["summit_top"] == 3 and "top: 3" in ds.attrs["config"]
+        height = ds.summit_height
         assert height.dims == ("time",) and height.attrs["units"] == "m"
-        assert ds.tip_max_height.attrs["units"] == "m"
+        assert ds.summit_max_height.attrs["units"] == "m"
         # against the snapshots' particle positions (t = 0 and the end), not the observer's
         # arithmetic: the same numbers, summed in the same order, so equal to round-off
         z = ds.position.values[..., -1]
@@ -90,17 +90,17 @@ def test_runs_records_its_series_and_attributes(tmp_path, plugin_env):
         # the metrics observer samples every step here (20 steps < 200 samples): the running
         # maximum is the maximum of the series
         assert ds.sizes["time"] == ds.attrs["steps"] + 1
-        np.testing.assert_array_equal(ds.tip_max_height.values,
+        np.testing.assert_array_equal(ds.summit_max_height.values,
                                       np.maximum.accumulate(height.values))
-        assert ds.attrs["tip_max_height"] == float(height.max())
+        assert ds.attrs["summit_max_height"] == float(height.max())
 
 
 def test_misspelt_setting_names_the_allowed_ones(tmp_path, plugin_env):
-    bad = _cli(["+observers=tip", "+observers.tip.tpo=1"], tmp_path, plugin_env)
+    bad = _cli(["+observers=summit", "+observers.summit.tpo=1"], tmp_path, plugin_env)
     assert bad.returncode == 2
     lines = bad.stderr.strip().splitlines()
     assert len(lines) == 1, bad.stderr
-    assert "observers.tip.tpo" in lines[0] and "allowed here: kind, top" in lines[0]
+    assert "observers.summit.tpo" in lines[0] and "allowed here: kind, top" in lines[0]
     assert not (tmp_path / "outputs").exists()  # refused before Hydra made a run folder
 
 
@@ -109,7 +109,7 @@ def test_misspelt_setting_names_the_allowed_ones(tmp_path, plugin_env):
 #: restored record keeps it after a resume
 ELLIPSE = ["scene=relaxing_ellipse", "scene.domain.Nx=32", "scene.domain.Nz=32", "dt=5e-4",
            "duration=0.3", "scene.bodies.ellipse.semi_axes=[0.17857142857142858,0.35]",
-           "+observers=tip", "observers.tip.top=3", "observers.metrics.interval=0.005",
+           "+observers=summit", "observers.summit.top=3", "observers.metrics.interval=0.005",
            "observers.checkpoint.interval=0.05", "observers.figure=false"]
 
 
@@ -118,11 +118,11 @@ def test_record_survives_a_kill_and_resume(tmp_path, plugin_env):
     assert ref.returncode == 0, ref.stderr
     with xr.open_dataset(tmp_path / "ref" / "result.nc") as ds:
         reference = ds.load()
-    top = reference.tip_max_height.values
-    assert np.all(top == reference.tip_height.values[0])  # reached at t = 0 (0.849) and never
+    top = reference.summit_max_height.values
+    assert np.all(top == reference.summit_height.values[0])  # reached at t = 0 (0.849) and never
     # again after the first checkpoint at t = 0.05 (measured at most 0.826 there): a resumed run
     # that lost the record would report a lower maximum (or none)
-    assert reference.tip_height.sel(time=slice(0.05, None)).max() < top[0] - 0.01
+    assert reference.summit_height.sel(time=slice(0.05, None)).max() < top[0] - 0.01
 
     run_dir = tmp_path / "killed"
     ckpt = kill_after_first_checkpoint(
@@ -131,7 +131,7 @@ def test_record_survives_a_kill_and_resume(tmp_path, plugin_env):
     with np.load(ckpt) as data:
         arrays = {k: data[k] for k in data.files}
     saved = decode(json.loads(arrays.pop(checkpoint.DESCRIPTION).tobytes().decode()), arrays)
-    assert saved["observers"]["tip"] == {"max_height": top[0]}  # the record is in the file
+    assert saved["observers"]["summit"] == {"max_height": top[0]}  # the record is in the file
 
     done = _cli([*ELLIPSE, "resume=true", f"hydra.run.dir={run_dir}"], tmp_path, plugin_env)
     assert done.returncode == 0, done.stderr
@@ -139,7 +139,7 @@ def test_record_survives_a_kill_and_resume(tmp_path, plugin_env):
         resumed = ds.load()
     assert resumed.attrs["resumed"] == 1 and resumed.attrs["complete"] == 1
     # identical, not close: the restored state is bit for bit the saved one
-    for name in ("tip_height", "tip_max_height"):
+    for name in ("summit_height", "summit_max_height"):
         xr.testing.assert_identical(reference[name], resumed[name])
     xr.testing.assert_identical(reference.drop_attrs(deep=False), resumed.drop_attrs(deep=False))
     for key, value in reference.attrs.items():
