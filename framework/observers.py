@@ -84,6 +84,24 @@ class EveryTime(Schedule):
         return (math.floor(t / self.interval + TIME_TOLERANCE) + 1) * self.interval
 
 
+class AtTimes(Schedule):
+    """At the given simulated times (landed on exactly), and at the final step when
+    ``at_end``."""
+
+    def __init__(self, times: list[float], at_end: bool = True):
+        self.times = sorted(float(t) for t in times)
+        self.at_end = at_end
+
+    def due(self, sim: Simulation, final: bool) -> bool:
+        t = sim.state.t
+        return any(abs(t - x) <= TIME_TOLERANCE * max(sim.spec.dt, abs(x))
+                   for x in self.times) or (final and self.at_end)
+
+    def next_time(self, t: float) -> float | None:
+        later = [x for x in self.times if x > t * (1 + TIME_TOLERANCE) + TIME_TOLERANCE]
+        return later[0] if later else None
+
+
 class EveryWall(Schedule):
     """Whenever ``seconds`` of wall-clock time have passed since the last call."""
 

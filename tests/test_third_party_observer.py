@@ -1,9 +1,10 @@
 """A third-party observer from an entry-point package, used end to end through the command line.
 
 The package is tests/third_party/summit_observer (``summit``: the mean height of the highest
-particles and its running maximum).  As in tests/test_third_party_plugin.py, installing it would need a build;
-instead the distribution metadata pip would write, taken from its pyproject.toml, is laid in a
-folder on PYTHONPATH: exactly what importlib.metadata and pluggy read.
+particles and its running maximum).  As in tests/test_third_party_plugin.py, installing it
+would need a build; instead the distribution metadata pip would write, taken from its
+pyproject.toml, is laid in a folder on PYTHONPATH: exactly what importlib.metadata and pluggy
+read.
 """
 
 from __future__ import annotations

@@ -20,6 +20,9 @@ graph), ``detached_fraction`` (of the biomass attached at t = 0 that has lost it
 floor; free bodies are not counted: a scene without attached biomass reads 0) and the force the
 anchor links exert on the floor, ``anchor_force_x`` and ``anchor_force_z`` (``_y`` too in 3D).
 ``first_detachment_time`` is the time of the first event of origin ``floor`` (NaN if none).
+With several attached bodies each also gets ``detached_fraction_NAME`` (of its own attached
+biomass) and ``detachment_time_NAME``, the time by which it had lost 90 % of it: "fully
+detached" but for the few particles a broken body leaves on its anchors (NaN if never).
 """
 
 from __future__ import annotations
@@ -37,6 +40,8 @@ from framework.simulation import Simulation
 
 FLOOR, FREE = "floor", "free body"
 EROSION, SLOUGHING = "erosion", "sloughing"
+#: share of a body's attached biomass lost by its detachment time
+BODY_DETACHED = 0.9
 
 
 class Detachment(Observer):
@@ -61,6 +66,15 @@ class Detachment(Observer):
                                               f"exert on the floor (per unit depth in 2D; N in "
                                               f"3D)") for a in axes},
         }
+        self.bodies: list[str] = []
+        if self.active:
+            names = [b.body.name for b in run.sim.spec.bodies if b.body.attached]
+            self.bodies = names if len(names) > 1 else []
+        for name in self.bodies:
+            self.series_attrs[f"detached_fraction_{name}"] = (
+                "1", f"fraction of the body '{name}' attached at t = 0 that has no path of "
+                     f"intact links to the floor")
+        self.body_times: dict[str, float] = {name: float("nan") for name in self.bodies}
         self.events: list[dict] = []
         self.labels = self.attached = None
         self.initially_attached = 0
@@ -87,6 +101,18 @@ class Detachment(Observer):
                 for piece in pieces[np.argsort(-sizes, kind="stable")][1:]:
                     self._record(sim, members[labels[members] == piece], FREE)
         self.labels, self.attached = labels, attached
+        for name, fraction in self._body_fractions(sim).items():
+            if np.isnan(self.body_times[name]) and fraction >= BODY_DETACHED:
+                self.body_times[name] = float(sim.state.t)
+
+    def _body_fractions(self, sim: Simulation) -> dict[str, float]:
+        """Per attached body: the share of its attached biomass that has lost the floor."""
+        out = {}
+        for name in self.bodies:
+            mine = self._initial & (sim.network.body == sim.network.body_names.index(name))
+            out[name] = float(np.count_nonzero(mine & ~self.attached)
+                              / max(1, np.count_nonzero(mine)))
+        return out
 
     def _record(self, sim: Simulation, members: np.ndarray, origin: str) -> None:
         grid, net = sim.grid, sim.network
@@ -121,6 +147,8 @@ class Detachment(Observer):
         anchor = sim.state_forces().point_forces(net)[net.n_particles:].sum(axis=0)
         for a, value in zip(sim.grid.axis_names, anchor, strict=True):
             out[f"anchor_force_{a}"] = float(value)
+        for name, fraction in self._body_fractions(sim).items():
+            out[f"detached_fraction_{name}"] = fraction
         return out
 
     def contribution(self, sim: Simulation) -> xr.Dataset:
@@ -155,6 +183,11 @@ class Detachment(Observer):
             "first_detachment_time": ((), self.first_detachment_time,
                                       {"units": "s", "long_name": "time of the first "
                                        "detachment from the floor (NaN: none)"}),
+            **{f"detachment_time_{name}": ((), t, {
+                "units": "s", "long_name": f"time by which the body '{name}' had lost "
+                                           f"{BODY_DETACHED:.0%} of its attached biomass "
+                                           f"(NaN: never)"})
+               for name, t in self.body_times.items()},
         })
 
     def attributes(self, sim: Simulation) -> dict:
@@ -167,13 +200,15 @@ class Detachment(Observer):
         if not self.active:
             return {}
         return {"events": self.events, "labels": self.labels, "attached": self.attached,
-                "initial": self._initial, "initially_attached": self.initially_attached}
+                "initial": self._initial, "initially_attached": self.initially_attached,
+                "body_times": dict(self.body_times)}
 
     def restore(self, state: dict) -> None:
         if self.active:
             self.events = list(state["events"])
             self.labels, self.attached = state["labels"], state["attached"]
             self._initial = state["initial"]
+            self.body_times = {k: float(v) for k, v in state["body_times"].items()}
             self.initially_attached = int(state["initially_attached"])
 
 

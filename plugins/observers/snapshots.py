@@ -1,8 +1,9 @@
 """``snapshots``: the flow and the particles at chosen times, and always at the end.
 
 At t = 0 and every multiple of ``interval`` seconds of simulated time (landed on exactly; 0:
-none on that schedule), and at the end when ``final`` (the default, so that a result can be
-redrawn: ``biofilm-ib-plot``): the velocity averaged to cell centres, the particle positions
+none on that schedule), at the listed ``times`` (landed on exactly: say the paper's figure
+times), and at the end when ``final`` (the default, so that a result can be redrawn:
+``biofilm-ib-plot``): the velocity averaged to cell centres, the particle positions
 (unwrapped), which links are intact and which particles are still attached to the floor, and,
 with ``force``, the force density the particles spread on the grid (averaged to cell centres).
 ``precision = "single"`` stores the fields as float32 (half the size; positions stay double).
@@ -20,7 +21,7 @@ from framework import metrics
 from framework.doc import Doc
 from framework.hookspecs import hookimpl
 from framework.metrics import connectivity
-from framework.observers import EveryTime, Observer, RunContext, Schedule
+from framework.observers import AnyOf, AtTimes, EveryTime, Observer, RunContext, Schedule
 from framework.simulation import Simulation
 
 PRECISIONS = {"double": np.float64, "single": np.float32}
@@ -32,6 +33,8 @@ class Snapshots(Observer):
     def __init__(self, run: RunContext,
                  interval: Annotated[float, Doc("s", "simulated time between snapshots (0: "
                                                      "none on this schedule)")] = 0.0,
+                 times: Annotated[list[float] | None, Doc("s", "snapshots at these times "
+                                                              "too")] = None,
                  final: Annotated[bool, Doc("", "also one at the end of the run")] = True,
                  force: Annotated[bool, Doc("", "also the spread force density (N m-3)")] = False,
                  precision: Annotated[str, Doc("", "double or single (float32 fields)")] =
@@ -41,15 +44,22 @@ class Snapshots(Observer):
         if precision not in PRECISIONS:
             raise ValueError(f"precision={precision!r}: allowed are 'double', 'single'")
         self.interval, self.force, self.dtype = interval, bool(force), PRECISIONS[precision]
+        schedules: list[Schedule] = []
         if interval > 0:
-            self.schedule = EveryTime(interval, at_end=final)
-        else:
-            self.schedule = Schedule() if final else None  # due at the final step only
+            schedules.append(EveryTime(interval, at_end=final))
+        if times:
+            if any(t < 0 for t in times):
+                raise ValueError(f"times={list(times)}: must be >= 0")
+            schedules.append(AtTimes(times, at_end=final))
+        if not schedules and final:
+            schedules.append(Schedule())  # due at the final step only
+        self.schedule = AnyOf(*schedules) if schedules else None
+        self.at_zero = interval > 0 or bool(times and min(times) == 0.0)
         self.time: list[float] = []
         self.frames: dict[str, list[np.ndarray]] = {}
 
     def start(self, sim: Simulation, resumed: bool) -> None:
-        if self.interval > 0 and not resumed:
+        if self.at_zero and not resumed:
             self.observe(sim)
 
     def observe(self, sim: Simulation) -> None:
