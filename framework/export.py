@@ -1,0 +1,308 @@
+"""ParaView / VisIt files of a run: ``biofilm-ib-export RESULT.nc DIR``.
+
+``export(ds, folder)`` writes, for every snapshot ``NNNN`` of a result (``docs/results.md``),
+through meshio (the optional extra ``export``: ``pip install -e ".[export]"``):
+
+``particles_NNNN.vtu``
+    The network (only with bodies): points are the particles, then the anchors, then the ghost
+    points of the seam-crossing links (below); the line cells are the links intact at that
+    snapshot, and one vertex cell per particle and anchor makes lone particles visible.  Point
+    data: ``body`` (index into the ``particle_body`` names; an anchor takes the body of the
+    particles linked to it, -1 if none), ``attached`` (1 if the particle has a path of intact
+    links to the floor; anchors 1), ``displacement`` (m, from ``initial_position``, along the
+    true unwrapped path, so it may exceed the box; anchors 0), ``is_anchor``, ``ghost`` (1 for a
+    ghost point) and ``point_index`` (the particle, or ``n_particles + a`` for anchor ``a``, that
+    the point shows: its own index for a real point).
+``flow_NNNN.vtu``
+    The grid's cells (quads in 2D, hexahedra in 3D), in the layout of the result's arrays
+    (``[z, x]`` or ``[z, y, x]`` flattened, x fastest), with cell data ``velocity`` (m/s,
+    cell-centred, a 3-vector: ``(u, 0, w)`` in 2D), ``speed`` (m/s) and, when the run stored the
+    force (``observers.snapshots.force=true``), ``force_density`` (N/m^3, 3-vector) and
+    ``force_density_magnitude``.
+``NAME.pvd``
+    The ParaView collection: one ``DataSet`` per file, ``timestep`` the snapshot time (s),
+    ``part`` 0 for the particles and 1 for the flow (``name`` says which).  Open it in ParaView
+    (or VisIt) and play.
+
+Geometry: SI units (m, s).  Points are 3D; a 2D result (coordinates ``(x, z)``) is drawn in the
+x-z plane at y = 0, so that ParaView's x and z are the run's.
+
+The periodic seam: the result stores positions unwrapped (a body crossing x = Lx keeps going)
+while anchors sit in the box, and a body may straddle the seam from the start (a layer spanning
+the periodic width), so the drawn positions are wrapped into the box along every periodic
+direction (x, and y in 3D; z too in a ``box`` domain): particles always lie over the flow they
+are in.  A link is drawn along its minimum-image vector, the one the model uses: a link whose
+wrapped ends are not minimum images of each other (it crosses the seam) is drawn twice, as a
+segment from each end to a ghost point: the other end moved by one period, just outside the box.
+No line crosses the domain, every drawn segment has the link's true length, and a ghost
+carries the point data of the point it copies (``point_index``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+import yaml  # PyYAML, through hydra-core's omegaconf
+
+from framework.grid import AXIS_NAMES, BOX
+
+PROGRAM = "biofilm-ib-export"
+INSTALL = 'pip install -e ".[export]" (or pip install "biofilm-ib[export]")'
+PARTICLES_PART, FLOW_PART = 0, 1
+
+
+class ExportError(ValueError):
+    """The dataset cannot be exported (no snapshots, not a result)."""
+
+
+def _meshio():
+    try:
+        import meshio
+    except ImportError as exc:
+        raise ModuleNotFoundError(f"meshio is not installed; install the export extra: "
+                                  f"{INSTALL}") from exc
+    return meshio
+
+
+# --- the domain ------------------------------------------------------------------------------
+def _domain(ds: xr.Dataset) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """Axis names (x, [y,] z), lengths (m) and periodicity, from the cell-centre coordinates
+    (centres at (i + 1/2) h, so L = first + last) and the stored config's domain kind."""
+    dim = int(ds.attrs.get("dimensions", 3 if "y" in ds.coords else 2))
+    names = AXIS_NAMES[dim]
+    missing = [a for a in names if a not in ds.coords]
+    if missing:
+        raise ExportError(f"no cell-centre coordinate {', '.join(missing)}: not a biofilm-ib "
+                          f"result")
+    lengths = np.array([float(ds[a].values[0] + ds[a].values[-1]) for a in names])
+    try:
+        domain = (yaml.safe_load(ds.attrs.get("config", "")) or {})["scene"]["domain"]
+        kind = domain.get("kind", "channel")
+    except (KeyError, TypeError, AttributeError, yaml.YAMLError):
+        kind = "channel"  # no or unreadable config: the channel, periodic in x (and y)
+    periodic = np.array([True] * (dim - 1) + [kind == BOX])
+    return names, lengths, periodic
+
+
+def _to3(points: np.ndarray) -> np.ndarray:
+    """(n, 2) points (x, z) to (n, 3) (x, 0, z); 3D points unchanged."""
+    points = np.asarray(points, dtype=np.float64)
+    if points.shape[1] == 3:
+        return points
+    return np.column_stack([points[:, 0], np.zeros(len(points)), points[:, 1]])
+
+
+# --- the flow --------------------------------------------------------------------------------
+def _flow_mesh(ds: xr.Dataset, names: tuple[str, ...]) -> tuple[np.ndarray, tuple[str, np.ndarray]]:
+    """Cell-corner points and the cells (quads or hexahedra), ordered like the result's arrays
+    flattened (x fastest, z slowest)."""
+    edges = []
+    for a in names:
+        c = np.asarray(ds[a].values, dtype=np.float64)
+        h = (c[0] + c[-1]) / len(c)
+        edges.append(np.append(c - 0.5 * h, c[-1] + 0.5 * h))
+    counts = [len(e) for e in edges]  # nodes per direction (x, [y,] z)
+    # nodes laid out [z, (y,) x], x fastest, like the cells
+    grids = np.meshgrid(*reversed(edges), indexing="ij")  # arrays for z, (y,) x
+    coords = [g.ravel() for g in reversed(grids)]  # x, (y,) z
+    if len(names) == 2:
+        nx, _ = counts
+        points = np.column_stack([coords[0], np.zeros(coords[0].size), coords[1]])
+        base = (np.arange(counts[1] - 1)[:, None] * nx + np.arange(nx - 1)[None, :]).ravel()
+        offsets = np.array([0, 1, nx + 1, nx])
+        return points, ("quad", base[:, None] + offsets[None, :])
+    nx, ny, nz = counts
+    points = np.column_stack(coords)
+    sx, sz = nx, nx * ny
+    base = (np.arange(nz - 1)[:, None, None] * sz + np.arange(ny - 1)[None, :, None] * sx
+            + np.arange(nx - 1)[None, None, :]).ravel()
+    offsets = np.array([0, 1, sx + 1, sx, sz, sz + 1, sz + sx + 1, sz + sx])
+    return points, ("hexahedron", base[:, None] + offsets[None, :])
+
+
+def _vectors(ds: xr.Dataset, prefix: str, names: tuple[str, ...]) -> list[np.ndarray] | None:
+    """The components ``prefix_x, (_y,) _z`` as (snapshot_time, n_cells) arrays, the cells
+    ordered like the flow mesh's; None when the result has no such field."""
+    if f"{prefix}_{names[0]}" not in ds:
+        return None
+    layout = ("snapshot_time", *reversed(names))
+    return [ds[f"{prefix}_{a}"].transpose(*layout).values.reshape(ds.sizes["snapshot_time"], -1)
+            for a in names]
+
+
+def _cells3(components: list[np.ndarray], s: int) -> np.ndarray:
+    """Snapshot ``s`` of the components as 3-vectors per cell, (n_cells, 3): (u, 0, w) in 2D."""
+    parts = [c[s] for c in components]
+    if len(parts) == 2:
+        parts.insert(1, np.zeros_like(parts[0]))
+    return np.column_stack(parts)
+
+
+# --- the particles ---------------------------------------------------------------------------
+class _Network:
+    """The static network, as point data of the particles then the anchors."""
+
+    def __init__(self, ds: xr.Dataset, names: tuple[str, ...]):
+        self.n_particles = ds.sizes["particle"]
+        dim = len(names)
+        anchors = (ds["anchor_position"].transpose("anchor", "axis").values
+                   if "anchor_position" in ds else np.zeros((0, dim)))
+        self.anchors = np.asarray(anchors, dtype=np.float64).reshape(-1, dim)
+        self.n_points = self.n_particles + len(self.anchors)
+        self.start = ds["link_start"].values.astype(np.int64)
+        self.end = ds["link_end"].values.astype(np.int64)
+        body = np.full(self.n_points, -1, dtype=np.int32)
+        body[: self.n_particles] = ds["particle_body"].values
+        to_anchor = self.end >= self.n_particles
+        body[self.end[to_anchor]] = body[self.start[to_anchor]]
+        self.body = body
+        self.is_anchor = (np.arange(self.n_points) >= self.n_particles).astype(np.int32)
+        self.initial = ds["initial_position"].transpose("particle", "axis").values
+
+
+def _particles_mesh(net: _Network, position: np.ndarray, intact: np.ndarray,
+                    attached: np.ndarray, lengths: np.ndarray, periodic: np.ndarray):
+    """Points, cells and point data of one snapshot (module docstring: the seam)."""
+    wrap = np.where(periodic, lengths, 1.0)
+    pts = np.concatenate([position, net.anchors])
+    pts = np.where(periodic, np.mod(pts, wrap), pts)
+    alive = intact != 0
+    a, b = net.start[alive], net.end[alive]
+    vec = pts[b] - pts[a]
+    shift = np.where(periodic, lengths * np.round(vec / wrap), 0.0)  # to the minimum image
+    across = np.any(shift != 0.0, axis=1)
+    ac, bc, shift = a[across], b[across], shift[across]
+    n_cross = len(ac)
+    # the image of b next to a, then the image of a next to b
+    ghosts = np.concatenate([pts[bc] - shift, pts[ac] + shift])
+    source = np.concatenate([np.arange(net.n_points), bc, ac])
+    k = net.n_points + np.arange(n_cross)
+    lines = np.concatenate([np.column_stack([a[~across], b[~across]]),
+                            np.column_stack([ac, k]), np.column_stack([k + n_cross, bc])])
+    n_real = net.n_points
+    displacement = np.zeros((n_real, pts.shape[1]))
+    displacement[: net.n_particles] = position - net.initial
+    attached_all = np.ones(n_real, dtype=np.int32)
+    attached_all[: net.n_particles] = attached
+    point_data = {
+        "body": net.body[source],
+        "attached": attached_all[source],
+        "displacement": _to3(displacement)[source],
+        "is_anchor": net.is_anchor[source],
+        "ghost": (np.arange(len(source)) >= n_real).astype(np.int32),
+        "point_index": source.astype(np.int32),
+    }
+    cells = [("vertex", np.arange(n_real, dtype=np.int64)[:, None])]
+    if len(lines):
+        cells.append(("line", lines.astype(np.int64)))
+    return _to3(np.concatenate([pts, ghosts])), cells, point_data
+
+
+# --- the collection --------------------------------------------------------------------------
+def _pvd(path: Path, entries: list[tuple[float, int, str, str]]) -> None:
+    lines = ['<?xml version="1.0"?>',
+             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+             "  <Collection>"]
+    lines += [f'    <DataSet timestep="{t!r}" group="" part="{part}" name="{name}" '
+              f'file="{file}"/>' for t, part, name, file in entries]
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    path.write_text("\n".join(lines), encoding="utf-8")
+
+
+def export(ds: xr.Dataset, folder: str | Path, name: str = "run", compress: bool = True
+           ) -> Path:
+    """Write the ParaView / VisIt files of a result's snapshots into ``folder`` (created if
+    needed): ``particles_NNNN.vtu`` (with bodies), ``flow_NNNN.vtu`` and ``NAME.pvd``, the
+    collection to open (module docstring).  Returns the path of ``NAME.pvd``.
+
+    ``ds`` is a result dataset (``framework.run``'s, or ``result.nc`` loaded).  ``compress``:
+    zlib-compressed arrays, about a quarter of the size (the compression is most of the time:
+    about 0.3 s per snapshot of a 64 x 32 x 32 grid with 7000 particles, under 0.1 s without).
+    Files of an earlier export into ``folder`` that this one does not rewrite stay, unlisted.
+    Raises ``ExportError`` when it has no snapshots, ``ModuleNotFoundError`` without meshio.
+    """
+    meshio = _meshio()
+    if "snapshot_time" not in ds.coords or ds.sizes.get("snapshot_time", 0) == 0:
+        raise ExportError("the result has no snapshots (run it with observers.snapshots."
+                          "interval > 0 or observers.snapshots.final=true)")
+    names, lengths, periodic = _domain(ds)
+    if f"velocity_{names[0]}" not in ds:
+        raise ExportError("the result has snapshot times but no velocity snapshots")
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    times = np.asarray(ds["snapshot_time"].values, dtype=np.float64)
+    width = max(4, len(str(len(times) - 1)))
+    flow_points, flow_cells = _flow_mesh(ds, names)
+    fields = {key: _vectors(ds, prefix, names) for key, prefix in
+              (("velocity", "velocity"), ("force_density", "force"))}
+    net = _Network(ds, names) if "position" in ds else None
+    if net is not None:
+        positions = ds["position"].transpose("snapshot_time", "particle", "axis").values
+        intact = ds["link_intact"].transpose("snapshot_time", "link").values
+        attached = ds["particle_attached"].transpose("snapshot_time", "particle").values
+    options = {"file_format": "vtu", "compression": "zlib" if compress else None}
+
+    entries = []
+    for s, t in enumerate(times.tolist()):
+        if net is not None:
+            points, cells, point_data = _particles_mesh(
+                net, np.asarray(positions[s], dtype=np.float64), intact[s], attached[s],
+                lengths, periodic)
+            file = f"particles_{s:0{width}d}.vtu"
+            meshio.write(folder / file, meshio.Mesh(points, cells, point_data=point_data),
+                         **options)
+            entries.append((t, PARTICLES_PART, "particles", file))
+        cell_data = {}
+        for key, vectors in fields.items():
+            if vectors is not None:
+                value = _cells3(vectors, s)
+                cell_data[key] = [value]
+                cell_data["speed" if key == "velocity" else f"{key}_magnitude"] = [
+                    np.sqrt(np.einsum("ij,ij->i", value, value))]
+        file = f"flow_{s:0{width}d}.vtu"
+        meshio.write(folder / file, meshio.Mesh(flow_points, [flow_cells], cell_data=cell_data),
+                     **options)
+        entries.append((t, FLOW_PART, "flow", file))
+    pvd = folder / f"{name}.pvd"
+    _pvd(pvd, entries)
+    return pvd
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of ``biofilm-ib-export RESULT.nc DIR``."""
+    parser = argparse.ArgumentParser(
+        prog=PROGRAM,
+        description="Write ParaView / VisIt files of a run's snapshots: particles_NNNN.vtu "
+                    "(particles, anchors, intact links), flow_NNNN.vtu (velocity, force "
+                    "density) and RESULT.pvd, the time series to open.  Needs meshio: "
+                    + INSTALL + ".")
+    parser.add_argument("result", help="the run's result.nc")
+    parser.add_argument("folder", help="folder to write into (created if needed)")
+    parser.add_argument("--no-compress", action="store_true",
+                        help="write uncompressed arrays (faster, about four times larger)")
+    args = parser.parse_args(argv)
+    path = Path(args.result)
+    try:
+        _meshio()
+        if not path.is_file():
+            raise ExportError(f"{path}: no such file")
+        try:
+            with xr.open_dataset(path) as src:
+                ds = src.load()
+        except (OSError, ValueError, RuntimeError) as exc:
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0].split(". ")[0]
+            raise ExportError(f"{path}: not a readable netCDF result ({first})") from exc
+        pvd = export(ds, args.folder, name=path.stem, compress=not args.no_compress)
+    except (ImportError, ExportError) as exc:
+        print(f"{PROGRAM}: {exc}", file=sys.stderr)
+        sys.exit(2)
+    n_particles = ds.sizes.get("particle", 0) if "position" in ds else 0
+    print(f"{PROGRAM}: {ds.sizes['snapshot_time']} snapshots, {n_particles} particles -> {pvd}")
+
+
+if __name__ == "__main__":
+    main()
