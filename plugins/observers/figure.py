@@ -1,11 +1,15 @@
-"""``figure``: ``figure.png`` of the final state in the run folder (``framework.figures``).
+"""``figure``: ``figure.png`` of the final state in the run folder (``framework.plots``).
 
-Flow speed, streamlines, particles, intact links and anchors, after the paper's Figure 2; drawn
-once the result is written, for complete and interrupted runs alike.
+Drawn from the result file once it is written (complete and interrupted runs alike), with
+``framework.plots.default_figure``: in 2D the flow speed, streamlines, particles, intact links
+and anchors of the last snapshot, after the paper's Figure 2; in 3D the particles and links
+beside the slices of flow speed and force density (Figure 4).  The same figure is
+``biofilm-ib-plot outputs/.../result.nc``.  Without a run folder nothing is drawn.
 """
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 from framework.hookspecs import hookimpl
@@ -13,6 +17,9 @@ from framework.observers import Observer, RunContext
 from framework.simulation import Simulation
 
 FIGURE_NAME = "figure.png"
+DPI = 150
+
+log = logging.getLogger(__name__)
 
 
 class Figure(Observer):
@@ -22,11 +29,20 @@ class Figure(Observer):
         self.outdir = run.outdir
 
     def after_result(self, sim: Simulation, path: Path | None, complete: bool) -> None:
-        if self.outdir is None:
+        if self.outdir is None or path is None:
             return
-        from framework.figures import flow_figure  # matplotlib only where a figure is drawn
+        import xarray as xr
 
-        flow_figure(sim, Path(self.outdir) / FIGURE_NAME, title=f"scene {sim.spec.scene}")
+        from framework import plots  # matplotlib only where a figure is drawn
+
+        with xr.open_dataset(path) as opened:
+            ds = opened.load()
+        try:
+            fig = plots.default_figure(ds)
+        except ValueError as exc:  # e.g. no snapshots and no series to draw
+            log.warning("figure: not drawn: %s", exc)
+            return
+        fig.savefig(Path(self.outdir) / FIGURE_NAME, dpi=DPI)
 
 
 @hookimpl
