@@ -207,6 +207,11 @@ def _summary(ds: xr.Dataset) -> pd.DataFrame:
     out["first_detachment_time"] = ds["first_detachment_time"].values \
         if "first_detachment_time" in ds else np.nan
     out["detached_fraction"] = last("detached_fraction")
+    bodies = sorted(name.removeprefix("detachment_time_") for name in ds.data_vars
+                    if name.startswith("detachment_time_") and ds[name].dims == ("run",))
+    for body in bodies:  # scenes with two or more attached bodies
+        out[f"detachment_time_{body}"] = ds[f"detachment_time_{body}"].values
+        out[f"detached_fraction_{body}"] = last(f"detached_fraction_{body}")
     out["broken_links"] = last("broken_links")
     eroded = np.zeros(ds.sizes["run"])
     sloughed = np.zeros(ds.sizes["run"])
@@ -235,7 +240,8 @@ def _summary(ds: xr.Dataset) -> pd.DataFrame:
 def to_frame(ds: xr.Dataset, at: str = "final") -> pd.DataFrame:
     """A tidy table of a collected sweep: one row per run (``at="final"``: the swept settings,
     ``status``, ``error`` and the detachment summary — ``first_detachment_time`` (s),
-    ``detached_fraction`` at the end, ``eroded_fraction`` and ``sloughed_fraction`` (mass
+    ``detached_fraction`` at the end, per attached body (when there are two or more)
+    ``detachment_time_NAME`` (s) and ``detached_fraction_NAME``, ``eroded_fraction`` and ``sloughed_fraction`` (mass
     fractions of the attached biomass lost to the floor as erosion and as sloughing),
     ``peak_anchor_force`` (N/m in 2D, N in 3D), ``broken_links``, ``wall_clock_seconds``),
     or one row per run and sample time (``at="all"``: the settings and every time series)."""

@@ -81,6 +81,21 @@ def test_to_frame_gives_one_row_per_run_or_per_run_and_time(sweep_2x2):
         framework.to_frame(ds, at="last")
 
 
+def test_to_frame_has_each_attached_body_s_detachment(tmp_path):
+    """A scene with three attached bodies (streamer): one column pair per body, the runs' own
+    numbers (nothing detaches in 4 steps: NaN times, zero fractions)."""
+    done = subprocess.run([CLI, "--multirun", "scene=streamer", "duration=1e-3",
+                           "observers.figure=false", "spring.G=1,2", "hydra.sweep.dir=sweep"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    final = framework.to_frame(framework.collect(tmp_path / "sweep"))
+    for body in ("streamer", "left", "right"):
+        assert final[f"detachment_time_{body}"].isna().all()
+        assert final[f"detached_fraction_{body}"].tolist() == [0.0, 0.0]
+    with xr.open_dataset(tmp_path / "sweep" / "1" / "result.nc") as one:
+        assert final.loc[1, "detached_fraction_left"] == float(one.detached_fraction_left[-1])
+
+
 def test_a_missing_job_is_reported_and_the_command_writes_the_file(sweep_2x2, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(sweep_2x2, copy)
