@@ -146,15 +146,19 @@ def modulus_coefficient(dim: int, params: NetworkParams) -> float:
     return free
 
 
-def per_link(modulus: float, dim: int, params: NetworkParams) -> float:
+def per_link(modulus: float, dim: int, params: NetworkParams,
+             coefficient: float | None = None) -> float:
     """The link coefficient that gives a network the macroscopic ``modulus``.
 
     ``G = C kappa d0**(2 - dim)``, so ``kappa = G d0**(dim - 2) / C`` (Pa -> N/m per m of depth
     in 2D, N/m in 3D), with ``C = modulus_coefficient``.  The same constant maps a network
     viscosity (Pa s) to the dashpot coefficient of a link.  Every spring law that takes
-    physical moduli uses this one mapping.
+    physical moduli uses this one mapping; a law that already holds ``C`` passes it as
+    ``coefficient`` (one lookup, one warning).
     """
-    return float(modulus) * params.d0 ** (dim - 2) / modulus_coefficient(dim, params)
+    if coefficient is None:
+        coefficient = modulus_coefficient(dim, params)
+    return float(modulus) * params.d0 ** (dim - 2) / coefficient
 
 
 def layer_modulus(ds, layer_height: float, band: tuple[float, float] = (0.15, 0.85)) -> dict:

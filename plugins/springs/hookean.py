@@ -40,20 +40,20 @@ class Hookean:
         if k_over_d0 is not None:
             k = float(k_over_d0) * d0
         calibrated = network.lattice in CALIBRATED_LATTICES
+        #: dimensionless network modulus C = G / (kappa d0**(2-dim)) and the shear modulus (Pa)
+        #: it implies; None for links that are no calibrated lattice
+        self.coefficient = modulus_coefficient(dim, network) if calibrated else None
         if k is not None:
             self.kappa = float(k) / d0 if dim == 2 else float(k)
         elif G is not None:
             if not calibrated:
                 raise ValueError(f"G needs a calibrated lattice network; this body's links are "
                                  f"a '{network.lattice}': give k (the stiffness) instead")
-            self.kappa = per_link(G, dim, network)
+            self.kappa = per_link(G, dim, network, self.coefficient)
         else:
             raise ValueError("hookean needs G (Pa), k_over_d0 (Pa) or k (kg/s^2)")
         if not self.kappa > 0:
             raise ValueError(f"hookean stiffness must be positive, got kappa = {self.kappa}")
-        #: dimensionless network modulus C = G / (kappa d0**(2-dim)) and the shear modulus (Pa)
-        #: it implies; None for links that are no calibrated lattice
-        self.coefficient = modulus_coefficient(dim, network) if calibrated else None
         self.shear_modulus = (self.coefficient * self.kappa / d0 ** (dim - 2)
                               if calibrated else None)
 
