@@ -603,11 +603,17 @@ def _series(fig: Figure | SubFigure, ds: xr.Dataset, names: list[str]) -> None:
     t = np.asarray(ds.time.values, dtype=float)
     for ax, name in zip(axes, names, strict=True):
         var = ds[name]
-        ax.plot(t, np.asarray(var.values, dtype=float), color="#225ea8", linewidth=1.2)
-        ax.set_ylabel(_series_label(name, var.attrs.get("units")))
+        scale, units = READABLE.get(var.attrs.get("units"), (1.0, var.attrs.get("units")))
+        ax.plot(t, scale * np.asarray(var.values, dtype=float), color="#225ea8",
+                linewidth=1.2)
+        ax.set_ylabel(_series_label(name, units))
         ax.grid(True, linewidth=0.4, alpha=0.5)
     axes[-1].set_xlabel(f"time ({ds.time.attrs.get('units', 's')})")
     axes[0].set_title(ds.attrs.get("title", ""), fontsize="medium")
+
+
+#: stored units -> (factor, shown units): lengths in um and speeds in mm/s, as in the panels
+READABLE = {"m": (UM, "µm"), "m s-1": (MM, "mm/s"), "1": (1.0, None)}
 
 
 def _series_label(name: str, units) -> str:

@@ -188,10 +188,10 @@ def test_series_one_axes_each_with_units(runs):
                                        {"units": "m"}))
     fig = plots.figure(ds, "series")
     labels = [ax.get_ylabel() for ax in fig.axes]
-    assert labels == ["broken links (1)", "detached fraction (1)", "elastic energy (J m-1)",
-                      "tip displacement x (m)"]
+    assert labels == ["broken links", "detached fraction", "elastic energy (J m-1)",
+                      "tip displacement x (µm)"]  # lengths in um, as in the panels
     assert fig.axes[-1].get_xlabel() == "time (s)"
-    np.testing.assert_allclose(fig.axes[-1].lines[0].get_ydata(), ds.tip_displacement_x)
+    np.testing.assert_allclose(fig.axes[-1].lines[0].get_ydata(), ds.tip_displacement_x * 1e6)
 
 
 def test_default_figures(runs):
