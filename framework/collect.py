@@ -241,8 +241,9 @@ def to_frame(ds: xr.Dataset, at: str = "final") -> pd.DataFrame:
     """A tidy table of a collected sweep: one row per run (``at="final"``: the swept settings,
     ``status``, ``error`` and the detachment summary — ``first_detachment_time`` (s),
     ``detached_fraction`` at the end, per attached body (when there are two or more)
-    ``detachment_time_NAME`` (s) and ``detached_fraction_NAME``, ``eroded_fraction`` and ``sloughed_fraction`` (mass
-    fractions of the attached biomass lost to the floor as erosion and as sloughing),
+    ``detachment_time_NAME`` (s) and ``detached_fraction_NAME``, ``eroded_fraction`` and
+    ``sloughed_fraction`` (mass fractions of the attached biomass lost to the floor as erosion
+    and as sloughing),
     ``peak_anchor_force`` (N/m in 2D, N in 3D), ``broken_links``, ``wall_clock_seconds``),
     or one row per run and sample time (``at="all"``: the settings and every time series)."""
     settings = [c for c in ds.coords if c not in ("run", "time", "axis")
