@@ -4,6 +4,10 @@ studies/paper/README.md (minutes of run time each, not part of the default test 
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import warnings
+from pathlib import Path
 from types import SimpleNamespace
 
 import matplotlib.pyplot as plt
@@ -11,7 +15,7 @@ import numpy as np
 import pytest
 
 import framework
-from framework.errors import ConfigError
+from framework.errors import ConfigError, ConfigWarning
 from plugins.shapes.silhouette import Silhouette
 
 QUIET = ["observers.figure=false", "observers.progress=false"]
@@ -119,18 +123,34 @@ def test_a_silhouette_in_2d_and_a_bad_box_are_refused(tmp_path):
         Silhouette(_context(), full, full, [0, 0, 0], [1, 0, 1])
 
 
-def test_the_mushroom_scene_builds_and_steps():
-    """The shipped scene on a coarser lattice (d0 doubled: an eighth of the particles)."""
-    cfg = framework.compose(["scene=mushroom", "duration=0.002", "scene.network.d0=1.76e-5",
-                             *QUIET])
-    with pytest.warns(UserWarning, match="no immersed calibration"):
-        sim = framework.make_simulation(cfg)
-    names = sim.network.body_names
-    assert names == ["mushroom", "small"]
-    mushroom = sim.network.positions[sim.network.body == 0]
-    assert mushroom[:, 2].max() > 200e-6  # the cap reaches toward 230 um
-    sim.run()
-    assert np.all(np.isfinite(sim.state.positions))
+@pytest.mark.parametrize("scene, overrides", [
+    ("mushroom", ["duration=0.002", "scene.network.d0=1.76e-5"]),  # an eighth of the particles
+    ("streamer", ["duration=0.002"]),
+])
+def test_the_paper_scenes_run_draw_and_export(tmp_path, scene, overrides):
+    """Each shipped scene, a few steps long: its result file and figure, then the plot and
+    export commands on that file (their content is tested in test_plots and test_export)."""
+    cfg = framework.compose([f"scene={scene}", *overrides, "observers.progress=false"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConfigWarning)  # the mushroom's uncalibrated cutoff
+        ds = framework.run(cfg, outdir=tmp_path)
+    assert (tmp_path / "result.nc").is_file() and (tmp_path / "figure.png").is_file()
+    names = ds.particle_body.attrs["flag_meanings"].split()
+    if scene == "mushroom":
+        assert names == ["mushroom", "small"]
+        mushroom = ds.initial_position.values[ds.particle_body.values == 0]
+        assert mushroom[:, 2].max() > 200e-6  # the cap reaches toward 230 um
+        assert "force_x" in ds and ds.velocity_x.dtype == np.float32  # as shipped
+    else:
+        assert names == ["streamer", "left", "right"]
+    assert np.all(np.isfinite(ds.position.values))
+    for command in (["biofilm-ib-plot", str(tmp_path / "result.nc"), "-o",
+                     str(tmp_path / "again.png")],
+                    ["biofilm-ib-export", str(tmp_path / "result.nc"), str(tmp_path / "pv")]):
+        done = subprocess.run([str(Path(sys.executable).with_name(command[0])), *command[1:]],
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+    assert (tmp_path / "again.png").is_file() and (tmp_path / "pv" / "result.pvd").is_file()
 
 
 def test_a_missing_mushroom_image_names_its_setting():

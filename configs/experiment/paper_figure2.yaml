@@ -1,6 +1,7 @@
 # @package _global_
 # The conceptual example as long as the paper ran it (Figure 2 panels at 0.0672, 2.87, 8.87 and
-# 11.6 s), with snapshots every 0.1 s.  About 46 400 steps: several minutes on two cores.
+# 11.6 s, landed on exactly), and snapshots every 0.1 s for a movie.  About 46 400 steps: a few
+# minutes on two cores (studies/paper/README.md).
 defaults:
   - override /scene: conceptual
 
@@ -8,3 +9,4 @@ duration: 11.6
 observers:
   snapshots:
     interval: 0.1
+    times: [0.0672, 2.87, 8.87, 11.6]

@@ -9,6 +9,16 @@
 duration: 6.0
 dt: 1.0e-3
 
+spring:
+  G: 0.87             # Pa: the mushroom detaches at 5.54 s (0.8 Pa: 2.98 s; 0.9 Pa: not by 6 s),
+                      # studies/paper/calibrate_mushroom.py; nominal: cutoff 1.6 is uncalibrated
+
+observers:
+  snapshots:          # the paper's panels, the force density for Figure 4f, float32 fields
+    times: [3.27, 4.07, 5.67]
+    force: true
+    precision: single
+
 scene:
   name: mushroom
   domain:

@@ -3,17 +3,19 @@
 # the floor; the ceiling moves at 1 mm/s for 0 <= t < 3 s and stops.  The streamer bends while
 # the flow drives it, storing elastic energy, and pushes back toward its initial position once
 # the flow stops.  The tip observer records its tip displacement and elastic energy.  Breakage
-# is off: this is the paper's elastic recoil (studies/paper/README.md reports the stiffness and
-# what it does).  The paper's figure times are 0.28, 1.48, 2.98 and 15 s.
+# is off: this is the paper's elastic recoil.  The paper's figure times are 0.28, 1.48, 2.98 and
+# 15 s.  G = 1 Pa, the conceptual scene's modulus: by 2.98 s the tip has been carried ~170 um
+# downstream, over the left colony, and by 15 s it has recovered about two thirds of that
+# (studies/paper/README.md: 0.5 and 2 Pa bend it as far and recover 40 % and 85 %).
 defaults:
   - override /breakage: none
   - override /observers: [metrics, detachment, tip, snapshots, checkpoint, progress, figure]
 
 duration: 15.0
-dt: 5.0e-4
+dt: 2.5e-4            # s: as the conceptual scene, a factor two below the explicit springs' limit
 
 spring:
-  G: 0.05             # Pa: soft enough to be stretched across the domain by 2.98 s
+  G: 1.0              # Pa
 
 observers:
   snapshots:
