@@ -46,9 +46,8 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-import yaml  # PyYAML, through hydra-core's omegaconf
 
-from framework.grid import AXIS_NAMES, BOX
+from framework.grid import Grid, result_grid, wrap
 
 PROGRAM = "biofilm-ib-export"
 INSTALL = 'pip install -e ".[export]" (or pip install "biofilm-ib[export]")'
@@ -68,26 +67,6 @@ def _meshio():
     return meshio
 
 
-# --- the domain ------------------------------------------------------------------------------
-def _domain(ds: xr.Dataset) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
-    """Axis names (x, [y,] z), lengths (m) and periodicity, from the cell-centre coordinates
-    (centres at (i + 1/2) h, so L = first + last) and the stored config's domain kind."""
-    dim = int(ds.attrs.get("dimensions", 3 if "y" in ds.coords else 2))
-    names = AXIS_NAMES[dim]
-    missing = [a for a in names if a not in ds.coords]
-    if missing:
-        raise ExportError(f"no cell-centre coordinate {', '.join(missing)}: not a biofilm-ib "
-                          f"result")
-    lengths = np.array([float(ds[a].values[0] + ds[a].values[-1]) for a in names])
-    try:
-        domain = (yaml.safe_load(ds.attrs.get("config", "")) or {})["scene"]["domain"]
-        kind = domain.get("kind", "channel")
-    except (KeyError, TypeError, AttributeError, yaml.YAMLError):
-        kind = "channel"  # no or unreadable config: the channel, periodic in x (and y)
-    periodic = np.array([True] * (dim - 1) + [kind == BOX])
-    return names, lengths, periodic
-
-
 def _to3(points: np.ndarray) -> np.ndarray:
     """(n, 2) points (x, z) to (n, 3) (x, 0, z); 3D points unchanged."""
     points = np.asarray(points, dtype=np.float64)
@@ -97,19 +76,15 @@ def _to3(points: np.ndarray) -> np.ndarray:
 
 
 # --- the flow --------------------------------------------------------------------------------
-def _flow_mesh(ds: xr.Dataset, names: tuple[str, ...]) -> tuple[np.ndarray, tuple[str, np.ndarray]]:
+def _flow_mesh(grid: Grid) -> tuple[np.ndarray, tuple[str, np.ndarray]]:
     """Cell-corner points and the cells (quads or hexahedra), ordered like the result's arrays
     flattened (x fastest, z slowest)."""
-    edges = []
-    for a in names:
-        c = np.asarray(ds[a].values, dtype=np.float64)
-        h = (c[0] + c[-1]) / len(c)
-        edges.append(np.append(c - 0.5 * h, c[-1] + 0.5 * h))
-    counts = [len(e) for e in edges]  # nodes per direction (x, [y,] z)
+    edges = [np.arange(n + 1) * grid.h for n in grid.cells]  # x, (y,) z
+    counts = [len(e) for e in edges]  # nodes per direction
     # nodes laid out [z, (y,) x], x fastest, like the cells
     grids = np.meshgrid(*reversed(edges), indexing="ij")  # arrays for z, (y,) x
     coords = [g.ravel() for g in reversed(grids)]  # x, (y,) z
-    if len(names) == 2:
+    if grid.dim == 2:
         nx, _ = counts
         points = np.column_stack([coords[0], np.zeros(coords[0].size), coords[1]])
         base = (np.arange(counts[1] - 1)[:, None] * nx + np.arange(nx - 1)[None, :]).ravel()
@@ -165,15 +140,15 @@ class _Network:
 
 
 def _particles_mesh(net: _Network, position: np.ndarray, intact: np.ndarray,
-                    attached: np.ndarray, lengths: np.ndarray, periodic: np.ndarray):
+                    attached: np.ndarray, grid: Grid):
     """Points, cells and point data of one snapshot (module docstring: the seam)."""
-    wrap = np.where(periodic, lengths, 1.0)
-    pts = np.concatenate([position, net.anchors])
-    pts = np.where(periodic, np.mod(pts, wrap), pts)
+    lengths, periodic = np.array(grid.lengths), np.array(grid.periodic)
+    pts = wrap(np.concatenate([position, net.anchors]), grid)
     alive = intact != 0
     a, b = net.start[alive], net.end[alive]
     vec = pts[b] - pts[a]
-    shift = np.where(periodic, lengths * np.round(vec / wrap), 0.0)  # to the minimum image
+    # the whole periods between the wrapped ends and the minimum image (exactly 0 within)
+    shift = np.where(periodic, lengths * np.round(vec / np.where(periodic, lengths, 1.0)), 0.0)
     across = np.any(shift != 0.0, axis=1)
     ac, bc, shift = a[across], b[across], shift[across]
     n_cross = len(ac)
@@ -229,14 +204,18 @@ def export(ds: xr.Dataset, folder: str | Path, name: str = "run", compress: bool
     if "snapshot_time" not in ds.coords or ds.sizes.get("snapshot_time", 0) == 0:
         raise ExportError("the result has no snapshots (run it with observers.snapshots."
                           "interval > 0 or observers.snapshots.final=true)")
-    names, lengths, periodic = _domain(ds)
+    try:
+        grid = result_grid(ds)
+    except ValueError as exc:
+        raise ExportError(str(exc)) from None
+    names = grid.axis_names
     if f"velocity_{names[0]}" not in ds:
         raise ExportError("the result has snapshot times but no velocity snapshots")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     times = np.asarray(ds["snapshot_time"].values, dtype=np.float64)
     width = max(4, len(str(len(times) - 1)))
-    flow_points, flow_cells = _flow_mesh(ds, names)
+    flow_points, flow_cells = _flow_mesh(grid)
     fields = {key: _vectors(ds, prefix, names) for key, prefix in
               (("velocity", "velocity"), ("force_density", "force"))}
     net = _Network(ds, names) if "position" in ds else None
@@ -250,8 +229,7 @@ def export(ds: xr.Dataset, folder: str | Path, name: str = "run", compress: bool
     for s, t in enumerate(times.tolist()):
         if net is not None:
             points, cells, point_data = _particles_mesh(
-                net, np.asarray(positions[s], dtype=np.float64), intact[s], attached[s],
-                lengths, periodic)
+                net, np.asarray(positions[s], dtype=np.float64), intact[s], attached[s], grid)
             file = f"particles_{s:0{width}d}.vtu"
             meshio.write(folder / file, meshio.Mesh(points, cells, point_data=point_data),
                          **options)

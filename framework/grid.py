@@ -109,3 +109,41 @@ class Grid:
 
     def zero_velocity(self) -> tuple[np.ndarray, ...]:
         return tuple(np.zeros(self.velocity_shape(c)) for c in range(self.dim))
+
+
+def minimum_image(vectors: np.ndarray, grid: Grid) -> np.ndarray:
+    """Wrap difference vectors (n, dim) into the nearest periodic image, in place."""
+    for d, (periodic, length) in enumerate(zip(grid.periodic, grid.lengths, strict=True)):
+        if periodic:
+            vectors[:, d] -= length * np.round(vectors[:, d] / length)
+    return vectors
+
+
+def wrap(points: np.ndarray, grid: Grid) -> np.ndarray:
+    """A copy of ``points`` (n, dim) wrapped into ``[0, L)`` along the periodic directions."""
+    out = np.array(points, dtype=float, copy=True)
+    for d, (periodic, length) in enumerate(zip(grid.periodic, grid.lengths, strict=True)):
+        if periodic:
+            out[:, d] = np.mod(out[:, d], length)
+    return out
+
+
+def result_grid(ds) -> Grid:
+    """The grid a result file (an ``xarray.Dataset``) was computed on: the cells from its
+    cell-centre coordinates (centres at ``(i + 1/2) h``), the kind from its stored config (a
+    channel when the config cannot be read).  A dataset without them is refused."""
+    import yaml  # PyYAML, through hydra-core's omegaconf
+
+    dim = int(ds.attrs.get("dimensions", 3 if "y" in ds.coords else 2))
+    names = AXIS_NAMES[dim]
+    missing = [a for a in names if a not in ds.coords]
+    if missing:
+        raise ValueError(f"no cell-centre coordinate {', '.join(missing)}: not a biofilm-ib "
+                         f"result")
+    x = np.asarray(ds[names[0]].values, dtype=float)
+    try:
+        kind = (yaml.safe_load(ds.attrs.get("config", "")) or {})["scene"]["domain"]["kind"]
+    except (KeyError, TypeError, AttributeError, yaml.YAMLError):
+        kind = CHANNEL
+    return Grid(kind=str(kind), cells=tuple(ds.sizes[a] for a in names),
+                h=float(x[0] + x[-1]) / x.size)

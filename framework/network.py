@@ -31,7 +31,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from framework.doc import Doc
-from framework.grid import CHANNEL, Grid
+from framework.grid import CHANNEL, Grid, minimum_image
 
 if TYPE_CHECKING:
     from framework.protocols import Shape
@@ -200,14 +200,6 @@ def lattice_nodes(lattice: str, lower: np.ndarray, upper: np.ndarray, d0: float)
               zip(lower, upper, strict=True)]
     cells = np.stack(np.meshgrid(*ranges, indexing="ij"), axis=-1).reshape(-1, 1, 3)
     return ((cells + basis[None]) * a).reshape(-1, 3)
-
-
-def minimum_image(vectors: np.ndarray, grid: Grid) -> np.ndarray:
-    """Wrap difference vectors (n, dim) into the nearest periodic image, in place."""
-    for d, (periodic, length) in enumerate(zip(grid.periodic, grid.lengths, strict=True)):
-        if periodic:
-            vectors[:, d] -= length * np.round(vectors[:, d] / length)
-    return vectors
 
 
 def _trees(point_sets: list[np.ndarray], radius: float, grid: Grid) -> list[cKDTree]:

@@ -21,11 +21,10 @@ drawn to disk.  The kinds:
 Style.  The flow speed uses a colour map that is light where the flow is slow (``YlGnBu``, cut
 before its darkest blue) so that the biomass, which sits in the slow flow near the floor, is
 drawn dark on light: links in near-black, particles in saturated warm colours that the blue-green
-map does not contain.  Streamlines are thin, semi-transparent white lines drawn *under* the
+map does not contain.  Streamlines are thin, semi-transparent dark slate lines drawn *under* the
 network and only where there is no biomass (the velocity is masked within about ``d0`` of any
-particle, so streamlines stop at the biomass surface instead of crossing the links); they stay
-visible over the whole map because the map is never lighter than its pale yellow, over which the
-white lines get a faint grey edge.
+particle, so streamlines stop at the biomass surface instead of crossing the links); the map
+stops short of its darkest blue, so they stay visible over the fastest flow too.
 
 ``default_figure(ds)`` is what a run writes as ``figure.png``; ``movie(ds, path)`` writes one
 frame per snapshot (MP4 with ffmpeg, else GIF); ``main`` is the console script
@@ -43,7 +42,6 @@ import logging
 import shutil
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -54,6 +52,8 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure, SubFigure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import ScalarFormatter
+
+from framework.grid import CHANNEL, Grid, minimum_image, result_grid, wrap
 
 PROGRAM = "biofilm-ib-plot"
 KINDS = ("panels", "particles3d", "slices", "series")
@@ -83,62 +83,10 @@ PARTICLE_SIZE = {2: 4.0, 3: 3.0}
 
 
 # --- reading a result ----------------------------------------------------------------------
-@dataclass(frozen=True)
-class _Box:
-    """The domain, from the cell-centre coordinates: lower corner, lengths, periodicity."""
-
-    dim: int
-    h: float
-    lower: np.ndarray
-    lengths: np.ndarray
-    periodic: tuple[bool, ...]
-    channel: bool
-
-    def wrap(self, points: np.ndarray) -> np.ndarray:
-        """Points (n, dim) wrapped into the box along the periodic directions."""
-        out = np.array(points, dtype=float, copy=True)
-        for d in range(self.dim):
-            if self.periodic[d]:
-                out[:, d] = np.mod(out[:, d] - self.lower[d], self.lengths[d]) + self.lower[d]
-        return out
-
-    def minimum_image(self, vectors: np.ndarray) -> np.ndarray:
-        out = np.array(vectors, dtype=float, copy=True)
-        for d in range(self.dim):
-            if self.periodic[d]:
-                out[:, d] -= self.lengths[d] * np.round(out[:, d] / self.lengths[d])
-        return out
-
-
 def _dimensions(ds: xr.Dataset) -> int:
     if "dimensions" in ds.attrs:
         return int(ds.attrs["dimensions"])
     return 3 if "y" in ds.dims else 2
-
-
-def _domain_kind(ds: xr.Dataset) -> str:
-    """``channel`` or ``box``, from the stored config (a channel when it cannot be read)."""
-    try:
-        import yaml
-
-        return str(yaml.safe_load(ds.attrs["config"])["scene"]["domain"]["kind"])
-    except Exception:  # no config, not YAML, or an older layout: a channel
-        return "channel"
-
-
-def _box(ds: xr.Dataset) -> _Box:
-    dim = _dimensions(ds)
-    names = ("x", "y", "z") if dim == 3 else ("x", "z")
-    centres = [np.asarray(ds[n].values, dtype=float) for n in names]
-    h = next((float(c[1] - c[0]) for c in centres if c.size > 1), None)
-    if h is None:
-        raise ValueError("the result has a single cell per direction: nothing to draw")
-    lower = np.array([c[0] - 0.5 * h for c in centres])
-    lower[np.abs(lower) < 1e-6 * h] = 0.0  # round-off of a domain that starts at 0
-    lengths = np.array([c.size * h for c in centres])
-    channel = _domain_kind(ds) != "box"
-    periodic = tuple([True] * (dim - 1) + [not channel])
-    return _Box(dim, h, lower, lengths, periodic, channel)
 
 
 def _has_particles(ds: xr.Dataset) -> bool:
@@ -199,10 +147,10 @@ def _panel_title(ds: xr.Dataset, i: int) -> str:
     return title
 
 
-def _points(ds: xr.Dataset, box: _Box, i: int) -> tuple[np.ndarray, np.ndarray]:
+def _points(ds: xr.Dataset, grid: Grid, i: int) -> tuple[np.ndarray, np.ndarray]:
     """Unwrapped and wrapped particle positions (n, dim) at snapshot ``i`` (m)."""
     raw = np.asarray(ds.position.values[i], dtype=float)
-    return raw, box.wrap(raw)
+    return raw, wrap(raw, grid)
 
 
 def _anchors(ds: xr.Dataset) -> np.ndarray:
@@ -211,23 +159,23 @@ def _anchors(ds: xr.Dataset) -> np.ndarray:
     return np.asarray(ds.anchor_position.values, dtype=float)
 
 
-def _link_segments(ds: xr.Dataset, box: _Box, i: int) -> np.ndarray:
+def _link_segments(ds: xr.Dataset, grid: Grid, i: int) -> np.ndarray:
     """Intact links at snapshot ``i`` as segments (n, 2, dim) in m: from the wrapped start
     point along the minimum-image vector, so that a link across a seam stays short."""
     if "link_start" not in ds or ds.sizes.get("link", 0) == 0:
-        return np.zeros((0, 2, box.dim))
-    raw, wrapped = _points(ds, box, i)
+        return np.zeros((0, 2, grid.dim))
+    raw, wrapped = _points(ds, grid, i)
     alive = np.flatnonzero(ds.link_intact.values[i])
     start = np.asarray(ds.link_start.values, dtype=int)[alive]
     end = np.asarray(ds.link_end.values, dtype=int)[alive]
     n = raw.shape[0]
     anchors = _anchors(ds)
-    targets = np.empty((alive.size, box.dim))
+    targets = np.empty((alive.size, grid.dim))
     to_particle = end < n
     targets[to_particle] = raw[end[to_particle]]
     if np.any(~to_particle):
         targets[~to_particle] = anchors[end[~to_particle] - n]
-    vectors = box.minimum_image(targets - raw[start])
+    vectors = minimum_image(targets - raw[start], grid)
     origin = wrapped[start]
     return np.stack([origin, origin + vectors], axis=1)
 
@@ -317,12 +265,12 @@ def _biomass(centres: Sequence[np.ndarray], points: np.ndarray, lengths, periodi
     return np.isfinite(distance).reshape(shape)
 
 
-def _d0(ds: xr.Dataset, box: _Box) -> float:
+def _d0(ds: xr.Dataset, grid: Grid) -> float:
     if "d0" in ds.attrs:
         return float(ds.attrs["d0"])
     if "link_initial_rest" in ds and ds.sizes.get("link", 0):
         return float(np.median(ds.link_initial_rest.values))
-    return box.h
+    return grid.h
 
 
 def _streamlines(ax, a: np.ndarray, b: np.ndarray, u: np.ndarray, v: np.ndarray,
@@ -345,9 +293,9 @@ def _density(la: float, lb: float, scale: float = 1.0) -> tuple[float, float]:
 # --- 2D panels -----------------------------------------------------------------------------
 def _panels(fig: Figure | SubFigure, ds: xr.Dataset, picked: list[int], colour: str,
             vmax: float | None = None) -> None:
-    box = _box(ds)
-    lx, lz = box.lengths * UM
-    x0, z0 = box.lower * UM
+    grid = result_grid(ds)
+    lengths = np.array(grid.lengths)
+    lx, lz = lengths * UM
     x = np.asarray(ds.x.values) * UM
     z = np.asarray(ds.z.values) * UM
     speeds = [_speed(ds, i) * MM for i in picked]
@@ -356,8 +304,8 @@ def _panels(fig: Figure | SubFigure, ds: xr.Dataset, picked: list[int], colour: 
     nrows = -(-len(picked) // ncols)
     axes = fig.subplots(nrows, ncols, squeeze=False)
     particles = _has_particles(ds)
-    below = 0.04 * lz if box.channel else 0.0
-    radius = 1.2 * _d0(ds, box)
+    below = 0.04 * lz if grid.kind == CHANNEL else 0.0
+    radius = 1.2 * _d0(ds, grid)
     for ax in axes.flat[len(picked):]:
         ax.set_visible(False)
     for ax, i, speed in zip(axes.flat, picked, speeds, strict=False):
@@ -369,11 +317,11 @@ def _panels(fig: Figure | SubFigure, ds: xr.Dataset, picked: list[int], colour: 
         mask = None
         handles = []
         if particles:
-            _, wrapped = _points(ds, box, i)
-            mask = _biomass([x, z], wrapped * UM, box.lengths * UM, box.periodic, radius * UM)
+            _, wrapped = _points(ds, grid, i)
+            mask = _biomass([x, z], wrapped * UM, lengths * UM, grid.periodic, radius * UM)
         _streamlines(ax, x, z, u, w, mask, _density(lx, lz, 1.1))
         if particles:
-            segments = _link_segments(ds, box, i) * UM
+            segments = _link_segments(ds, grid, i) * UM
             links = LineCollection(segments, zorder=3, **LINKS)
             links.set_gid("links")
             ax.add_collection(links)
@@ -388,8 +336,8 @@ def _panels(fig: Figure | SubFigure, ds: xr.Dataset, picked: list[int], colour: 
             marks.set_gid("anchors")
             handles.append(Line2D([], [], marker="^", color="black", linestyle="",
                                   label="anchors"))
-        ax.set_xlim(x0, x0 + lx)
-        ax.set_ylim(z0 - below, z0 + lz)
+        ax.set_xlim(0.0, lx)
+        ax.set_ylim(-below, lz)
         ax.set_aspect("equal")
         ax.set_xlabel("x (µm)")
         ax.set_ylabel("z (µm)")
@@ -402,8 +350,9 @@ def _panels(fig: Figure | SubFigure, ds: xr.Dataset, picked: list[int], colour: 
 
 
 def _panels_size(ds: xr.Dataset, n: int) -> tuple[float, float]:
-    box = _box(ds)
-    aspect = float(box.lengths[-1] / box.lengths[0])
+    grid = result_grid(ds)
+    lengths = np.array(grid.lengths)
+    aspect = float(lengths[-1] / lengths[0])
     ncols = 1 if n == 1 else 2
     nrows = -(-n // ncols)
     width = 7.0 if ncols == 1 else 12.5
@@ -418,15 +367,16 @@ def _particles3d(fig: Figure | SubFigure, ds: xr.Dataset, picked: list[int], col
     if not _has_particles(ds):
         raise ValueError("kind 'particles3d' needs particles; this result has no bodies: "
                          "use kind 'slices' or 'series'")
-    box = _box(ds)
+    grid = result_grid(ds)
+    lengths = np.array(grid.lengths)
     ncols = 1 if len(picked) == 1 else 2
     nrows = -(-len(picked) // ncols)
     anchors = _anchors(ds)
     for k, i in enumerate(picked):
         ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d")
-        _, wrapped = _points(ds, box, i)
+        _, wrapped = _points(ds, grid, i)
         p = wrapped * UM
-        segments = _link_segments(ds, box, i) * UM
+        segments = _link_segments(ds, grid, i) * UM
         links = Line3DCollection(segments, **LINKS3D)
         links.set_gid("links")
         ax.add_collection3d(links)
@@ -440,11 +390,11 @@ def _particles3d(fig: Figure | SubFigure, ds: xr.Dataset, picked: list[int], col
             marks.set_gid("anchors")
             handles.append(Line2D([], [], marker="^", color="black", linestyle="",
                                   label="anchors"))
-        lo, hi = box.lower * UM, (box.lower + box.lengths) * UM
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_zlim(lo[2], hi[2])
-        ax.set_box_aspect(tuple(box.lengths / box.lengths.max()), zoom=0.95)
+        hi = lengths * UM
+        ax.set_xlim(0.0, hi[0])
+        ax.set_ylim(0.0, hi[1])
+        ax.set_zlim(0.0, hi[2])
+        ax.set_box_aspect(tuple(lengths / lengths.max()), zoom=0.95)
         ax.set_xlabel("x (µm)")
         ax.set_ylabel("y (µm)")
         ax.set_zlabel("z (µm)")
@@ -462,17 +412,16 @@ def _near(values: np.ndarray, target: float, length: float, periodic: bool,
     return np.abs(d) <= band
 
 
-def _plane(name: str, centres: np.ndarray, value: float | None, lower: float,
-           length: float, periodic: bool) -> int:
+def _plane(name: str, centres: np.ndarray, value: float | None, length: float,
+           periodic: bool) -> int:
     """Index of the cell-centre plane nearest ``value`` (m; None: the middle)."""
     if value is None:
         return int(centres.size // 2)
     value = float(value)
     if periodic:
-        value = np.mod(value - lower, length) + lower
-    elif not (lower <= value <= lower + length):
-        raise ValueError(f"{name}={value:g} m is outside the domain, {lower:g} to "
-                         f"{lower + length:g} m")
+        value = np.mod(value, length)
+    elif not (0.0 <= value <= length):
+        raise ValueError(f"{name}={value:g} m is outside the domain, 0 to {length:g} m")
     d = centres - value
     if periodic:
         d -= length * np.round(d / length)
@@ -490,17 +439,18 @@ def _slices(fig: Figure | SubFigure, ds: xr.Dataset, i: int, colour: str,
     colour), the force's 0 to its largest; ``limits`` ((speed min, max) in mm/s, force max)
     fixes them (a movie's frames).
     """
-    box = _box(ds)
+    grid = result_grid(ds)
+    lengths = np.array(grid.lengths)
     if force and "force_x" not in ds:
         raise ValueError("kind 'slices' needs the force density in the snapshots: run with "
                          "observers.snapshots.force=true")
     x, y, z = (np.asarray(ds[n].values, dtype=float) for n in ("x", "y", "z"))
-    k = _plane("slice_z", z, slice_z, box.lower[2], box.lengths[2], box.periodic[2])
-    j = _plane("slice_y", y, slice_y, box.lower[1], box.lengths[1], box.periodic[1])
+    k = _plane("slice_z", z, slice_z, lengths[2], grid.periodic[2])
+    j = _plane("slice_y", y, slice_y, lengths[1], grid.periodic[1])
     axes = fig.subplots(2 if force else 1, 1, squeeze=False)[:, 0]
     particles = _has_particles(ds)
-    band = max(box.h, _d0(ds, box))
-    wrapped = _points(ds, box, i)[1] if particles else np.zeros((0, 3))
+    band = max(grid.h, _d0(ds, grid))
+    wrapped = _points(ds, grid, i)[1] if particles else np.zeros((0, 3))
     handles: list[Line2D] = []
     face = []
     if particles:
@@ -517,17 +467,17 @@ def _slices(fig: Figure | SubFigure, ds: xr.Dataset, i: int, colour: str,
                                       if limits is None else limits[0][::-1])),
                          zorder=1, rasterized=True)
     mesh.set_gid("speed")
-    near = _near(wrapped[:, 2], z[k], box.lengths[2], box.periodic[2], band)
+    near = _near(wrapped[:, 2], z[k], lengths[2], grid.periodic[2], band)
     mask = None
     if particles:
-        mask = _biomass([x * UM, y * UM], wrapped[near][:, :2] * UM, box.lengths[:2] * UM,
-                        box.periodic[:2], 1.2 * _d0(ds, box) * UM)
-    _streamlines(ax, x * UM, y * UM, u, v, mask, _density(box.lengths[0], box.lengths[1], 1.0))
+        mask = _biomass([x * UM, y * UM], wrapped[near][:, :2] * UM, lengths[:2] * UM,
+                        grid.periodic[:2], 1.2 * _d0(ds, grid) * UM)
+    _streamlines(ax, x * UM, y * UM, u, v, mask, _density(lengths[0], lengths[1], 1.0))
     if np.any(near):
         dots = ax.scatter(wrapped[near, 0] * UM, wrapped[near, 1] * UM, s=PARTICLE_SIZE[2],
                           c=face[near], linewidths=0, zorder=4)
         dots.set_gid("particles")
-    _frame(ax, box, (0, 1), "y (µm)")
+    _frame(ax, grid, (0, 1), "y (µm)")
     ax.set_title(f"flow speed at z = {z[k] * UM:.4g} µm, t = {t:.4g} s", fontsize="medium")
     ax.set_gid(f"slice z={z[k]!r}")
     _plain(fig.colorbar(mesh, ax=ax, label="flow speed (mm/s)", pad=0.02))
@@ -544,12 +494,12 @@ def _slices(fig: Figure | SubFigure, ds: xr.Dataset, i: int, colour: str,
                          norm=_norm(float(np.max(f)) if limits is None else limits[1]),
                          zorder=1, rasterized=True)
     mesh.set_gid("force")
-    near = _near(wrapped[:, 1], y[j], box.lengths[1], box.periodic[1], band)
+    near = _near(wrapped[:, 1], y[j], lengths[1], grid.periodic[1], band)
     if np.any(near):
         dots = ax.scatter(wrapped[near, 0] * UM, wrapped[near, 2] * UM, s=PARTICLE_SIZE[2],
                           c=face[near], linewidths=0, alpha=0.6, zorder=4)
         dots.set_gid("particles")
-    _frame(ax, box, (0, 2), "z (µm)")
+    _frame(ax, grid, (0, 2), "z (µm)")
     ax.set_title(f"force density magnitude at y = {y[j] * UM:.4g} µm, t = {t:.4g} s"
                  + (f", {_broken(ds, i)} broken links" if particles else ""),
                  fontsize="medium")
@@ -559,18 +509,19 @@ def _slices(fig: Figure | SubFigure, ds: xr.Dataset, i: int, colour: str,
     cbar.update_ticks()
 
 
-def _frame(ax, box: _Box, dims: tuple[int, int], ylabel: str) -> None:
-    lo, hi = box.lower * UM, (box.lower + box.lengths) * UM
-    ax.set_xlim(lo[dims[0]], hi[dims[0]])
-    ax.set_ylim(lo[dims[1]], hi[dims[1]])
+def _frame(ax, grid: Grid, dims: tuple[int, int], ylabel: str) -> None:
+    hi = np.array(grid.lengths) * UM
+    ax.set_xlim(0.0, hi[dims[0]])
+    ax.set_ylim(0.0, hi[dims[1]])
     ax.set_aspect("equal")
     ax.set_xlabel("x (µm)")
     ax.set_ylabel(ylabel)
 
 
 def _slices_size(ds: xr.Dataset, force: bool) -> tuple[float, float]:
-    box = _box(ds)
-    lx, ly, lz = box.lengths
+    grid = result_grid(ds)
+    lengths = np.array(grid.lengths)
+    lx, ly, lz = lengths
     width = 7.5
     panel = width - 1.6
     height = panel * ly / lx + 0.9 + (panel * lz / lx + 0.9 if force else 0.0)
@@ -771,11 +722,12 @@ def movie(ds: xr.Dataset, path: str | Path, kind: str | None = None, fps: int = 
         if "force_x" not in ds:
             _slices(Figure(), ds, frames[-1], colour, slice_z, slice_y)  # raises the message
         size = _slices_size(ds, True)
-        box = _box(ds)
+        grid = result_grid(ds)
+        lengths = np.array(grid.lengths)
         z = np.asarray(ds.z.values)
         y = np.asarray(ds.y.values)
-        k = _plane("slice_z", z, slice_z, box.lower[2], box.lengths[2], box.periodic[2])
-        j = _plane("slice_y", y, slice_y, box.lower[1], box.lengths[1], box.periodic[1])
+        k = _plane("slice_z", z, slice_z, lengths[2], grid.periodic[2])
+        j = _plane("slice_y", y, slice_y, lengths[1], grid.periodic[1])
         planes = [_speed(ds, i)[k] * MM for i in frames]
         speed_range = (min(float(np.min(p)) for p in planes), max(float(np.max(p)) for p in planes))
         fmax = max(float(np.max(np.sqrt(sum(

@@ -74,10 +74,16 @@ class ForceEvaluation:
     points: np.ndarray
 
     def point_forces(self, network: Network, drop: np.ndarray | None = None) -> np.ndarray:
-        """Force on every point (n_points, dim), without the links ``drop`` (indices)."""
+        """Force on every point (n_points, dim), without the links ``drop`` (indices).  With
+        every link the array is computed once and shared by the callers (read it only): the
+        observers sampling one state all ask for it."""
         if drop is None or drop.size == 0:
-            return link_forces(self.points, network, self.links, self.vec, self.length,
-                               self.tension)
+            every = self.__dict__.get("_every_link")
+            if every is None:
+                every = link_forces(self.points, network, self.links, self.vec, self.length,
+                                    self.tension)
+                object.__setattr__(self, "_every_link", every)  # a cache on a frozen record
+            return every
         keep = ~np.isin(self.links, drop, assume_unique=True)
         return link_forces(self.points, network, self.links[keep], self.vec[keep],
                            self.length[keep], self.tension[keep])

@@ -33,6 +33,7 @@ import numpy as np
 import xarray as xr
 
 from framework.doc import Doc
+from framework.grid import wrap
 from framework.hookspecs import hookimpl
 from framework.metrics import connectivity
 from framework.observers import EverySteps, Observer, RunContext
@@ -70,6 +71,8 @@ class Detachment(Observer):
         if self.active:
             names = [b.body.name for b in run.sim.spec.bodies if b.body.attached]
             self.bodies = names if len(names) > 1 else []
+        self._body_members = {name: net.body == net.body_names.index(name)
+                              for name in self.bodies}
         for name in self.bodies:
             self.series_attrs[f"detached_fraction_{name}"] = (
                 "1", f"fraction of the body '{name}' attached at t = 0 that has no path of "
@@ -84,7 +87,7 @@ class Detachment(Observer):
         if self.active and not resumed:
             self.labels, self.attached = connectivity(sim.network, sim.state.links.alive)
             self.initially_attached = int(np.count_nonzero(self.attached))
-            self._initial = self.attached.copy()
+            self._set_initial(self.attached.copy())
 
     def observe(self, sim: Simulation) -> None:
         if sim.last_step is None or sim.last_step.broken.size == 0:
@@ -93,33 +96,41 @@ class Detachment(Observer):
         lost = self.attached & ~attached
         for piece in np.unique(labels[lost]):
             self._record(sim, np.flatnonzero(lost & (labels == piece)), FLOOR)
-        free_before = ~self.attached
-        for old in np.unique(self.labels[free_before]):
-            members = np.flatnonzero(free_before & (self.labels == old))
-            pieces, sizes = np.unique(labels[members], return_counts=True)
-            if pieces.size > 1:
-                for piece in pieces[np.argsort(-sizes, kind="stable")][1:]:
-                    self._record(sim, members[labels[members] == piece], FREE)
+        self._record_splits(sim, labels)
         self.labels, self.attached = labels, attached
-        for name, fraction in self._body_fractions(sim).items():
+        for name, fraction in self._body_fractions().items():
             if np.isnan(self.body_times[name]) and fraction >= BODY_DETACHED:
                 self.body_times[name] = float(sim.state.t)
 
-    def _body_fractions(self, sim: Simulation) -> dict[str, float]:
+    def _record_splits(self, sim: Simulation, labels: np.ndarray) -> None:
+        """Every piece split off a free body: the pieces (old piece, new piece) of the particles
+        free before the step, all but the largest of each old piece (ties: the lower label)."""
+        free = np.flatnonzero(~self.attached)
+        pairs, inverse, sizes = np.unique(np.column_stack([self.labels[free], labels[free]]),
+                                          axis=0, return_inverse=True, return_counts=True)
+        inverse = inverse.reshape(-1)
+        old = pairs[:, 0]
+        first = np.flatnonzero(np.r_[True, old[1:] != old[:-1]])  # pairs sorted by old piece
+        for lo, hi in zip(first, np.r_[first[1:], old.size], strict=True):
+            if hi - lo > 1:  # this free body split
+                order = lo + np.argsort(-sizes[lo:hi], kind="stable")
+                for k in order[1:]:
+                    self._record(sim, free[inverse == k], FREE)
+
+    def _body_fractions(self) -> dict[str, float]:
         """Per attached body: the share of its attached biomass that has lost the floor."""
-        out = {}
-        for name in self.bodies:
-            mine = self._initial & (sim.network.body == sim.network.body_names.index(name))
-            out[name] = float(np.count_nonzero(mine & ~self.attached)
-                              / max(1, np.count_nonzero(mine)))
-        return out
+        return {name: float(np.count_nonzero(mine & ~self.attached)
+                            / max(1, np.count_nonzero(mine)))
+                for name, mine in self._body_initial.items()}
+
+    def _set_initial(self, initial: np.ndarray) -> None:
+        """The particles attached at t = 0, over all and per attached body."""
+        self._initial = initial
+        self._body_initial = {name: initial & self._body_members[name] for name in self.bodies}
 
     def _record(self, sim: Simulation, members: np.ndarray, origin: str) -> None:
         grid, net = sim.grid, sim.network
-        centroid = sim.state.positions[members].mean(axis=0)
-        for d, periodic in enumerate(grid.periodic):
-            if periodic:
-                centroid[d] = np.mod(centroid[d], grid.lengths[d])
+        centroid = wrap(sim.state.positions[members].mean(axis=0)[None], grid)[0]
         velocity = sim.last_step.particle_velocity[members].mean(axis=0)
         body = np.bincount(net.body[members], minlength=len(net.body_names)).argmax()
         n = int(members.size)
@@ -147,7 +158,7 @@ class Detachment(Observer):
         anchor = sim.state_forces().point_forces(net)[net.n_particles:].sum(axis=0)
         for a, value in zip(sim.grid.axis_names, anchor, strict=True):
             out[f"anchor_force_{a}"] = float(value)
-        for name, fraction in self._body_fractions(sim).items():
+        for name, fraction in self._body_fractions().items():
             out[f"detached_fraction_{name}"] = fraction
         return out
 
@@ -207,7 +218,7 @@ class Detachment(Observer):
         if self.active:
             self.events = list(state["events"])
             self.labels, self.attached = state["labels"], state["attached"]
-            self._initial = state["initial"]
+            self._set_initial(state["initial"])
             self.body_times = {k: float(v) for k, v in state["body_times"].items()}
             self.initially_attached = int(state["initially_attached"])
 

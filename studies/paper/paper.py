@@ -29,6 +29,7 @@ import numpy as np
 import xarray as xr
 
 from framework import export, plots
+from framework.grid import minimum_image, result_grid
 from framework.output import write_atomic
 
 HERE = Path(__file__).resolve().parent
@@ -102,8 +103,7 @@ def mushroom_breakage(ds: xr.Dataset) -> dict:
     cavity = (body == mushroom) & ~anchor & (middle[:, -1] < CAVITY_LEVEL)
     out = {"links_at_cavity_level": int(cavity.sum()),
            "mushroom_links": int((body == mushroom).sum())}
-    h = float(ds.x[1] - ds.x[0])
-    period = np.array([h * ds.sizes["x"], h * ds.sizes["y"]])  # periodic in x and y
+    grid = result_grid(ds)
     for t in [3.27, 4.07, 5.67, float(ds.snapshot_time[-1])]:
         snap = ds.sel(snapshot_time=t, method="nearest")
         broken = snap.link_intact.values == 0
@@ -111,9 +111,8 @@ def mushroom_breakage(ds: xr.Dataset) -> dict:
         position = snap.position.values
         a = position[ds.particle_body.values == mushroom]
         b = position[ds.particle_body.values == small]
-        across = a[:, None, :2] - b[None, :, :2]
-        across -= period * np.round(across / period)  # minimum image
-        gap = np.sqrt((across**2).sum(-1) + (a[:, None, 2] - b[None, :, 2]) ** 2).min()
+        between = minimum_image((a[:, None, :] - b[None, :, :]).reshape(-1, 3), grid)
+        gap = np.sqrt((between**2).sum(axis=1)).min()
         out[f"{t:g}"] = {"mushroom_broken": int(mine.sum()),
                          "anchor": int((mine & anchor).sum()),
                          "cavity_level": int((mine & cavity).sum()),
