@@ -1,4 +1,5 @@
-# The top config: the paper's choices.  Scenes set duration and dt; the command line wins.
+# The top config: the paper's choices.  Scenes set duration (and may set dt); the command line
+# wins.
 # Every plugin's settings and defaults come from its constructor (biofilm-ib --cfg job shows
 # them; biofilm-ib-plugins lists the plugins).
 defaults:
@@ -13,6 +14,7 @@ defaults:
   - scene: conceptual
   - experiment: null
 
+dt: auto          # s, or auto: the stiffness, advective and resolution bounds (framework.timestep)
 seed: 0           # network perturbation and anything else random
 resume: false     # continue a killed run from the checkpoint in its run folder (hydra.run.dir)
 

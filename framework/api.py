@@ -83,8 +83,8 @@ def describe(sim: Simulation) -> str:
     g, spec = sim.grid, sim.spec
     cells = " x ".join(str(n) for n in g.cells)
     text = (f"scene '{spec.scene}': {g.kind} {cells} cells, h = {g.h * 1e6:.4g} um, "
-            f"dt = {spec.dt:g} s, {spec.n_steps} steps, solver {spec.solver.name}, integrator "
-            f"{spec.integrator.name}")
+            f"{sim.time_step.describe()}, {sim.n_steps} steps, solver {spec.solver.name}, "
+            f"integrator {spec.integrator.name}")
     net = sim.network
     if net is not None:
         text += (f"; {net.n_particles} particles, {net.n_particle_links} links, "
@@ -176,7 +176,8 @@ def _loop(sim: Simulation) -> str:
         log.warning("interrupted (%s) at t = %.6g s; writing what the run has",
                     signal.Signals(sim.stop_signal).name, sim.state.t)
         outcome = INTERRUPTED
-    except BaseException:
+    except BaseException as exc:
+        sim.failure = exc
         for observer in sim.observers:
             observer.finish(sim, FAILED)
         raise
@@ -195,7 +196,9 @@ def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
         "seed": spec.seed,
         "wall_clock_seconds": run.wall_seconds(),
         "steps": sim.state.step,
-        "dt": spec.dt,
+        "dt": sim.time_step.values[0],
+        "dt_auto": int(sim.time_step.auto),
+        "dt_choice": sim.time_step.describe(),
         "complete": int(complete),
         "interrupted_by": "" if complete else signal.Signals(sim.stop_signal).name,
         "resumed": run.resumes,

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import yaml
 
 from framework.errors import ConfigError
 from framework.state import decode, encode
@@ -40,12 +41,22 @@ DESCRIPTION = "__description__"
 UNREADABLE = (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile)
 
 
-def save(path: str | os.PathLike, sim: Simulation, run: RunContext) -> Path:
-    """Write a checkpoint of ``sim`` and its observers atomically."""
-    tree = {"state": sim.state,
+def tree(sim: Simulation, run: RunContext) -> dict:
+    """What a checkpoint holds: the State, every observer's state, the config and the run's
+    bookkeeping (references into the live run: copy it to keep it)."""
+    return {"state": sim.state,
             "observers": {observer.name: observer.state() for observer in sim.observers},
             "config": run.config_text, "wall_seconds": run.wall_seconds(),
             "resumes": run.resumes}
+
+
+def save(path: str | os.PathLike, sim: Simulation, run: RunContext) -> Path:
+    """Write a checkpoint of ``sim`` and its observers atomically."""
+    return write(path, tree(sim, run))
+
+
+def write(path: str | os.PathLike, tree: dict) -> Path:
+    """Write a checkpoint ``tree`` (``tree(sim, run)``) atomically."""
     description, arrays = encode(tree)
     arrays[DESCRIPTION] = np.frombuffer(json.dumps(description).encode(), dtype=np.uint8)
     path = Path(path)
@@ -118,11 +129,25 @@ def _read(path: Path) -> dict:
     return decode(description, arrays)
 
 
+def _without_dt(config_text: str) -> dict:
+    config = yaml.safe_load(config_text) or {}
+    config.pop("dt", None)
+    return config
+
+
 def _restore(tree: dict, path, sim: Simulation, config_text: str) -> dict:
-    if tree["config"] != config_text:
+    """Restore ``sim`` from a checkpoint of the same config; only ``dt`` may differ (to go on
+    from a state the guard kept with a smaller step), and then the clock restarts at the
+    checkpoint's time."""
+    same = tree["config"] == config_text
+    if not same and _without_dt(tree["config"]) != _without_dt(config_text):
         raise ConfigError(f"resume=true: the checkpoint {path} belongs to a different config; "
-                          f"resume with the overrides of the original run")
+                          f"resume with the overrides of the original run (only dt may change)")
     sim.state = tree["state"]
+    if not same:
+        sim.state.clock = (sim.state.t, sim.state.step)
+        log.info("resume: continuing at t = %.6g s with %s (the checkpoint's run had dt = %s)",
+                 sim.state.t, sim.time_step.describe(), yaml.safe_load(tree["config"]).get("dt"))
     for observer in sim.observers:
         if observer.name in tree["observers"]:
             observer.restore(tree["observers"][observer.name])

@@ -60,7 +60,7 @@ class RunSpec:
     lid: LidSchedule
     initial_flow: str
     duration: float
-    dt: float
+    dt: float | None  # None: ``dt: auto`` (framework.timestep chooses it)
     seed: int
     bodies: tuple[BodySpec, ...]
     solver: PluginChoice
@@ -70,11 +70,6 @@ class RunSpec:
     integrator: PluginChoice
     observers: tuple[tuple[str, PluginChoice], ...]
     resume: bool = False
-
-    @property
-    def n_steps(self) -> int:
-        """Steps of size ``dt`` to ``duration`` (the last may be shortened to land on it)."""
-        return max(1, math.ceil(self.duration / self.dt - 1e-9))
 
 
 # --- typing ----------------------------------------------------------------------------------
@@ -139,6 +134,22 @@ def _positive(name: str, value: float) -> float:
     return float(value)
 
 
+def _time_step(value: Any, duration: float) -> float | None:
+    """``dt``: ``None`` for ``auto``, else a positive number of seconds up to ``duration``."""
+    if isinstance(value, str) and value.strip().lower() == "auto":
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"dt={value!r}: allowed are 'auto' or a time step in seconds "
+                              f"(a positive number)") from None
+    dt = _positive("dt", float(value))
+    if dt > duration:
+        raise ConfigError(f"dt={value}: must not exceed duration={duration}")
+    return dt
+
+
 def plugin_choice(registry: Registry, family: str, node: Any, where: str) -> PluginChoice:
     """The implementation a config node selects, with its settings typed by its constructor."""
     key = FAMILIES[family].name_key
@@ -172,8 +183,7 @@ def _core(cfg: DictConfig) -> DictConfig:
         raise ConfigError(f"{bad[0]}: must be a finite number (no NaN or infinity)")
     run = _typed(RunSchema, raw, "")
     duration = _positive("duration", run.duration)
-    if _positive("dt", run.dt) > duration:
-        raise ConfigError(f"dt={run.dt}: must not exceed duration={duration}")
+    _time_step(run.dt, duration)
     if run.seed < 0:
         raise ConfigError(f"seed={run.seed}: must be a non-negative integer")
     if run.scene.initial_flow not in ("rest", "couette"):
@@ -322,5 +332,6 @@ def resolve(cfg: DictConfig, registry: Registry) -> RunSpec:
     _warn_unused(run, choices, registry, grid, lid, bodies)
     return RunSpec(scene=str(run.scene.name), grid=grid, fluid=fluid, lid=lid,
                    initial_flow=str(run.scene.initial_flow), duration=float(run.duration),
-                   dt=float(run.dt), seed=int(run.seed), bodies=bodies, observers=observers,
+                   dt=_time_step(run.dt, float(run.duration)), seed=int(run.seed),
+                   bodies=bodies, observers=observers,
                    resume=bool(run.resume), **choices)

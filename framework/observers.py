@@ -94,7 +94,7 @@ class AtTimes(Schedule):
 
     def due(self, sim: Simulation, final: bool) -> bool:
         t = sim.state.t
-        return any(abs(t - x) <= TIME_TOLERANCE * max(sim.spec.dt, abs(x))
+        return any(abs(t - x) <= TIME_TOLERANCE * max(sim.dt, abs(x))
                    for x in self.times) or (final and self.at_end)
 
     def next_time(self, t: float) -> float | None:

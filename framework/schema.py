@@ -86,8 +86,9 @@ class SceneSchema:
 @dataclass
 class RunSchema:
     duration: float = _doc(MISSING, "s", "simulated time to run (each scene sets it)")
-    dt: float = _doc(MISSING, "s", "time step (each scene sets it; shortened only to land on "
-                                   "output times)")
+    dt: Any = _doc("auto", "s", "time step, or 'auto': chosen from the stiffness, advective and "
+                                "resolution bounds (framework.timestep); shortened only to land "
+                                "on output times")
     seed: int = _doc(MISSING, "", "seed of the random generator (the network's perturbation)")
     resume: bool = _doc(MISSING, "", "continue from the checkpoint in the run folder")
     solver: dict[str, Any] = field(default_factory=dict)

@@ -37,6 +37,7 @@ breakage ``none`` the rule is never called; a law without memory is never commit
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import threading
 from collections.abc import Iterator
@@ -45,8 +46,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from framework.errors import ConfigError, SimulationUnstable
+from framework import timestep
+from framework.errors import ConfigError
 from framework.grid import CHANNEL
+from framework.guard import Guard
 from framework.ib import SpreadingOperator
 from framework.links import LinkGroup, LinkMechanics
 from framework.network import Network, link_forces, link_geometry
@@ -184,6 +187,10 @@ class Simulation:
             table = self.mechanics.initial_table(length)
         self.state = State(t=0.0, step=0, velocity=velocity, positions=positions, links=table,
                            solver={}, rng=rng)
+        #: the step size over the run, given or chosen (``dt: auto``, ``framework.timestep``)
+        self.time_step = timestep.choose(spec, self)
+        #: watches every step for the onset of an instability and names its likely cause
+        self.guard = Guard(self)
         self.observers: list[Observer] = []
         self.last_step: StepReport | None = None
         self._weights: tuple[np.ndarray, SpreadingOperator] | None = None
@@ -191,6 +198,8 @@ class Simulation:
         self._state_forces: tuple | None = None
         #: a signal that asked the run to stop (``stop_between_steps``), or None
         self.stop_signal: int | None = None
+        #: the error that stopped the run, for the observers' ``finish`` (None while it runs)
+        self.failure: BaseException | None = None
 
     def _groups(self, registry: Registry) -> list[LinkGroup]:
         """One law and rule per distinct (spring choice, network settings) among the bodies."""
@@ -233,11 +242,8 @@ class Simulation:
         than a cell in one step (or whose velocity is not finite)."""
         cfl = float(np.max(np.abs(particle_velocity))) * dt / self.grid.h
         if not cfl <= 1.0:  # also catches NaN
-            raise SimulationUnstable(
-                f"the run went unstable at t = {self.state.t:.6g} s (step {self.state.step}): "
-                f"particles would move {cfl:.3g} cells in one step; reduce dt (now "
-                f"{self.spec.dt:g} s) "
-                f"or soften the springs")
+            self.guard.fail(f"particles would move {cfl:.3g} cells in one step",
+                            speed=cfl * self.grid.h / dt)
         return positions + dt * particle_velocity
 
     def points(self, positions: np.ndarray) -> np.ndarray:
@@ -248,11 +254,14 @@ class Simulation:
         return np.concatenate([positions, net.anchors])
 
     def evaluate_forces(self, positions: np.ndarray, elapsed: float) -> ForceEvaluation:
-        """Tensions of the intact links at ``positions`` (pure: the state is not touched)."""
+        """Tensions of the intact links at ``positions`` (pure: the state is not touched; the
+        guard looks at the lengths for links stretched past the kernel's reach)."""
         table = self.state.links
         links = np.flatnonzero(table.alive)
         points = self.points(positions)
         vec, length = link_geometry(points, self.network, self.grid, links)
+        if not self.guard.leak_warned:
+            self.guard.stretched(length, table.rest, links)
         tension = self.mechanics.tensions(links, length, table, elapsed)
         return ForceEvaluation(links=links, vec=vec, length=length, tension=tension,
                                points=points)
@@ -292,6 +301,9 @@ class Simulation:
         given.  Returns the indices of the links broken now.
         """
         if evaluation is None:
+            if not (self.mechanics.breaks or self.mechanics.stateful):
+                self.state.positions = positions  # nothing to break, no memory to advance
+                return np.zeros(0, dtype=np.int64)
             evaluation = self.evaluate_forces(positions, dt)
         table = self.state.links
         links, length = evaluation.links, evaluation.length
@@ -305,13 +317,25 @@ class Simulation:
 
     # --- the loop --------------------------------------------------------------------------
     @property
+    def dt(self) -> float:
+        """The step size (s) at the current time, before any shortening to land on a time."""
+        return self.time_step.at(self.state.t)
+
+    @property
+    def n_steps(self) -> int:
+        """Steps to ``duration`` from t = 0 (a step shortened to land on a time counts one)."""
+        ends = [*self.time_step.starts[1:], self.spec.duration]
+        return max(1, sum(math.ceil((end - start) / dt - 1e-9) for start, end, dt in zip(
+            self.time_step.starts, ends, self.time_step.values, strict=True) if end > start))
+
+    @property
     def finished(self) -> bool:
-        return self.state.t >= self.spec.duration - TIME_TOLERANCE * self.spec.dt
+        return self.state.t >= self.spec.duration - TIME_TOLERANCE * self.dt
 
     def step_size(self) -> float:
         """``dt``, or less to land exactly on the next output time, lid switch or the end
         (a full step that reaches one within ``TIME_TOLERANCE * dt`` is not shortened)."""
-        t, dt = self.state.t, self.spec.dt
+        t, dt = self.state.t, self.dt
         targets = [self.spec.duration, *self.spec.lid.times]
         for observer in self.observers:
             if observer.schedule is not None:
@@ -326,18 +350,18 @@ class Simulation:
 
     def advance(self) -> StepReport:
         """One step by the integrator, then the time and step count."""
+        base = self.dt
         dt = self.step_size()
         report = self.integrator.step(self, dt)
         state = self.state
         state.step += 1
         if self._landing is not None:
             state.clock = (self._landing, state.step)
-        state.t = state.clock[0] + (state.step - state.clock[1]) * self.spec.dt
-        if not np.isfinite(state.velocity[0].sum()):
-            raise SimulationUnstable(
-                f"the run went unstable at t = {state.t:.6g} s (step {state.step}): "
-                f"non-finite velocity; reduce dt (now {self.spec.dt:g} s)")
+        state.t = state.clock[0] + (state.step - state.clock[1]) * base
+        if self.dt != base:  # a new piece of the time step's schedule starts here
+            state.clock = (state.t, state.step)
         self.last_step = report
+        self.guard.check(report)
         return report
 
     def run(self) -> None:

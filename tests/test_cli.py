@@ -23,7 +23,8 @@ from framework import checkpoint
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 QUIET = ["observers.progress=false", "observers.figure=false"]
 #: long enough to be interrupted (about 5 s of stepping), short enough to resume quickly
-LONG = ["scene=floc_shear", "duration=1.0", "observers.checkpoint.wall_interval=0", *QUIET]
+LONG = ["scene=floc_shear", "duration=1.0", "dt=2.5e-4", "observers.checkpoint.wall_interval=0",
+        *QUIET]
 #: attributes that record how a run was carried out, not what it computed
 PROVENANCE = ("history", "wall_clock_seconds", "resumed")
 
@@ -72,7 +73,7 @@ def test_version():
 
 
 def test_a_run_ends_with_one_summary_line(tmp_path):
-    done = _cli(["scene=floc_shear", "duration=0.005", "observers.progress=false",
+    done = _cli(["scene=floc_shear", "duration=0.005", "dt=2.5e-4", "observers.progress=false",
                  "hydra.run.dir=run"], tmp_path)
     assert done.returncode == 0, done.stderr
     summary = [line for line in done.stdout.splitlines() if "done: " in line]
@@ -83,7 +84,7 @@ def test_a_run_ends_with_one_summary_line(tmp_path):
 
 
 def test_a_run_that_fails_after_its_folder_exists_leaves_error_txt(tmp_path):
-    done = _cli(["scene=floc_shear", "spring.G=1e4", "duration=0.05", *QUIET,
+    done = _cli(["scene=floc_shear", "spring.G=1e4", "dt=2.5e-4", "duration=0.05", *QUIET,
                  "hydra.run.dir=run"], tmp_path)
     assert done.returncode == 3
     assert "unstable run" in _error_lines(done)[-1]

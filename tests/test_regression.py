@@ -18,11 +18,12 @@ import framework
 
 REFERENCE = Path(__file__).resolve().parent / "regression" / "euler_reference.npz"
 CASES = {
-    "conceptual_fft": ["scene=conceptual", "solver=fft", "duration=0.1"],
-    "conceptual_adi": ["scene=conceptual", "solver=projection_adi", "duration=0.1"],
-    "conceptual_breaking": ["scene=conceptual", "solver=fft", "duration=0.1",
+    # the steps the scenes had then (now dt: auto)
+    "conceptual_fft": ["scene=conceptual", "solver=fft", "duration=0.1", "dt=2.5e-4"],
+    "conceptual_adi": ["scene=conceptual", "solver=projection_adi", "duration=0.1", "dt=2.5e-4"],
+    "conceptual_breaking": ["scene=conceptual", "solver=fft", "duration=0.1", "dt=2.5e-4",
                             "breakage.factor=1.02"],
-    "floc3d_fft": ["scene=floc3d", "solver=fft", "duration=0.03"],
+    "floc3d_fft": ["scene=floc3d", "solver=fft", "duration=0.03", "dt=1e-3"],
 }
 TOLERANCE = 1e-12
 

@@ -111,7 +111,8 @@ def test_a_failed_write_leaves_the_previous_file(tmp_path, monkeypatch):
 
 def test_sweep_records_failures_goes_on_and_skips_complete_runs(tmp_path):
     # job 0 is fine, job 1 goes unstable (stiff springs at a large dt)
-    args = [CLI, "--multirun", "scene=floc_shear", "duration=0.02", "observers.figure=false",
+    args = [CLI, "--multirun", "scene=floc_shear", "duration=0.02", "dt=2.5e-4",
+            "observers.figure=false",
             "spring.G=1,10000", "hydra.sweep.dir=sweep"]
     first = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert first.returncode != 0

@@ -117,7 +117,7 @@ def test_a_missing_job_is_reported_and_the_command_writes_the_file(sweep_2x2, tm
 
 @pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
 def test_the_parallel_and_cluster_launchers_run_a_sweep(tmp_path, launcher):
-    path, done = _sweep(tmp_path, f"hydra/launcher={launcher}", "spring.G=1,2")
+    path, done = _sweep(tmp_path, f"hydra/launcher={launcher}", "spring.G=1,2", "dt=2.5e-4")
     assert done.returncode == 0, done.stderr
     ds = framework.collect(path)
     assert list(ds.status.values) == ["complete", "complete"]

@@ -28,8 +28,14 @@ def _rotation_angle(p0: np.ndarray, p: np.ndarray) -> float:
 def test_free_floc_in_shear_translates_with_the_fluid_and_spins_at_half_the_shear_rate():
     # An unperturbed lattice disk is isotropic; a perturbed one is a slightly irregular body
     # whose Jeffery rotation rate depends on its orientation, by up to ~10 % at 0.8 d0.
+    # The floc is set in a channel twice the scene's height (wall effects on its spin fall
+    # from 5 % at H = 100 um to under 1 %) and made stiffer (G = 10 Pa: its deformation,
+    # mu shear_rate / G, changes the spin by 0.1 %), so that what is measured is the IB floc.
     cfg = framework.compose(["scene=floc_shear", "scene.network.perturbation=0",
-                             "observers.snapshots.interval=0.01"])
+                             "observers.snapshots.interval=0.01", "scene.domain.H=200e-6",
+                             "scene.domain.Lx=400e-6", "scene.domain.Nx=128",
+                             "scene.domain.Nz=64", "scene.lid.U=2e-3", "spring.G=10",
+                             "scene.bodies.floc.shape.center=[200e-6,100e-6]"])
     ds = framework.run(cfg, progress=False)
     H, U = cfg.scene.domain.H, cfg.scene.lid.U
     t = ds.snapshot_time.values
@@ -45,11 +51,12 @@ def test_free_floc_in_shear_translates_with_the_fluid_and_spins_at_half_the_shea
     angles = np.unwrap([_rotation_angle(p[0], p[k]) for k in range(t.size)])
     omega = np.polyfit(t, angles, 1)[0]
     shear_rate = U / H
-    # Torque-free circle: omega = -shear_rate / 2.  The IB floc (radius 4.8 h, 15 % of the gap)
-    # rotates slower by the kernel's smearing of its edge (effective radius R + O(h)), the walls
-    # and its small deformation (mu shear_rate / G = 1 %); at this resolution these add to
-    # 0-3 % depending on dt (measured: 0.05 % at dt = 2.5e-4 s, 3 % as dt -> 0).  5 % bounds it.
-    assert omega == pytest.approx(-0.5 * shear_rate, rel=0.05)
+    # Torque-free circle far from walls: omega = -shear_rate / 2 (Jeffery 1922).  The IB floc
+    # (radius 4.8 h, 15 % of the gap) differs by the walls, its small deformation and the
+    # kernel's smearing of its edge; measured with peskin4: +0.28 % at dt: auto (1.6e-4 s),
+    # -0.02 % at dt = 2.5e-5 s, -0.09 % with midpoint (studies/work_precision: the scene's own
+    # 100 um channel is 5.4 % off as dt -> 0, which a 5 % band once hid).  1.5 % bounds it.
+    assert omega == pytest.approx(-0.5 * shear_rate, rel=0.015)
     assert int(ds.broken_links.values[-1]) == 0
 
 

@@ -8,6 +8,7 @@ defaults:
   - override /observers: [metrics, detachment, checkpoint]
 
 duration: 1.5
+dt: 2.5e-4          # s: the step of the table in studies/detachment (dt=auto varies it with G)
 scene:
   bodies:
     floc: null          # the colony alone: every event is the colony's

@@ -6,6 +6,7 @@ defaults:
   - override /scene: conceptual
 
 duration: 11.6
+dt: 2.5e-4          # s: the step of the figure and numbers in studies/paper
 observers:
   snapshots:
     interval: 0.1

@@ -1,10 +1,11 @@
 # @package _global_
 # The conceptual channel with no bodies: start-up Couette flow, for checking the fluid.
-# Steady state after a few H^2/nu = 0.09 s.  dt = 2.5e-4 s gives nu dt / h^2 = 11: exact for
-# fft; projection_adi (Crank-Nicolson-like, not L-stable) rings for a few steps after the
-# impulsive start at this ratio (peak 1.4 U next to the lid at nu dt / h^2 = 5, none at 1).
+# Steady state after a few H^2/nu = 0.09 s.  dt: auto takes half the lid's one-cell-per-step
+# bound (2.3 ms, nu dt / h^2 = 107): backward Euler (fft) is exact at steady state at any step;
+# projection_adi (Crank-Nicolson-like, not L-stable) rings for a few steps after the impulsive
+# start at large nu dt / h^2 (peak 1.4 U next to the lid at 5, none at 1): give dt= to resolve
+# the start-up.
 duration: 0.3
-dt: 2.5e-4
 
 scene:
   name: couette

@@ -13,7 +13,6 @@
 # until t = 0.027 s, converged (steady state) by the end; keep nu dt / h^2 ~ 1 (dt ~ 90 us)
 # where the first few ms matter.  About 5 s (fft) and 8 s (projection_adi) on two cores.
 duration: 0.3
-dt: 1.0e-3
 
 scene:
   name: couette3d

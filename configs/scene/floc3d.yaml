@@ -20,7 +20,6 @@
 # factor hardly damps grid-scale modes): at t = 0.1 s its energy is 1.34 times fft's at
 # dt = 1e-3 s and 1.04 times at 2.5e-4 s, while fft's changes by 1 % between the two.
 duration: 0.2
-dt: 1.0e-3
 
 scene:
   name: floc3d

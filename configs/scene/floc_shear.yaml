@@ -3,7 +3,6 @@
 # exact linear profile).  Expect it to translate at the local fluid speed U z_c / H and to spin
 # at half the shear rate, -U / (2 H), clockwise in the x-z plane.  Re = (U/H) R^2 / nu ~ 2e-3.
 duration: 0.1
-dt: 2.5e-4
 
 scene:
   name: floc_shear

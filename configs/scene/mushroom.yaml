@@ -7,6 +7,8 @@
 # detached at 5.67 s and tumbling onto the small colony, which then detaches too.
 # studies/paper/README.md reports what this scene does and how its stiffness was chosen.
 duration: 6.0
+# dt is part of the calibration of G below (the detachment time depends on it: at 5e-4 s the
+# mushroom does not detach by 6 s); dt=auto runs stable too (studies/stability/auto_scenes.md)
 dt: 1.0e-3
 
 spring:

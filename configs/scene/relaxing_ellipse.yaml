@@ -4,14 +4,14 @@
 # examples/IB/explicit/ex0 geometry: the unit box, rho = 1, mu = 0.01 (nu = 0.01), semi-axes
 # 0.35 and 0.25^2 / 0.35 = 0.178571, zero-rest-length links of stiffness K / ds with K = 1,
 # points half a cell apart.  Dimensionless units (SI names, unit values).
-# Grid: N x N with scene.domain.Nx = Nz = N (64 here).  dt = 1.6e-2 h / K, IBAMR's choice, is
-# 2.5e-4 at N = 64; take dt = 0.016 / N for another N (studies/ellipse).  The membrane
-# observer records its enclosed area and semi-axes on the metrics axis.
+# Grid: N x N with scene.domain.Nx = Nz = N (64 here).  dt: auto takes half the membrane's
+# stiffness bound; IBAMR's step, dt = 1.6e-2 h / K (2.5e-4 at N = 64, studies/ellipse), is
+# dt=0.016/N.  The membrane observer records its enclosed area and semi-axes on the metrics
+# axis.
 defaults:
   - override /breakage: none
 
 duration: 3.0
-dt: 2.5e-4
 
 spring:
   G: null

@@ -3,7 +3,6 @@
 # periodic width, sheared by the ceiling.  At steady state the fluid above it carries the
 # shear stress tau (measured at the ceiling) and the layer strains by tau / G.
 duration: 0.05
-dt: 1.0e-4
 
 scene:
   name: shear_layer

@@ -4,7 +4,6 @@
 # d0 = sqrt(2) h makes the FCC cube edge (sqrt(2) d0 = 5 um) two cells, so the periodic widths
 # hold whole lattice periods and the layer has no seam.  Re = U H / nu = 0.07: no advection.
 duration: 0.3
-dt: 2.5e-4
 
 scene:
   name: shear_layer3d

@@ -12,7 +12,9 @@ defaults:
   - override /observers: [metrics, detachment, tip, snapshots, checkpoint, progress, figure]
 
 duration: 15.0
-dt: 2.5e-4            # s: as the conceptual scene, a factor two below the explicit springs' limit
+# dt: the step of the reported tip displacements (studies/paper); dt=auto runs stable too
+# (studies/stability/auto_scenes.md)
+dt: 2.5e-4
 
 spring:
   G: 1.0              # Pa

@@ -203,6 +203,9 @@ class _Sweeps:
 
 
 class ProjectionADISolver:
+    #: Crank-Nicolson-like viscosity does not damp a stiff network's grid-scale modes: the
+    #: links' step bound is the inertial one (framework.timestep.links_bound; studies/stability)
+    viscous_drag = 0.0
     """Chorin projection with ADI viscosity: Peaceman-Rachford (2D), Douglas-Gunn (3D).
 
     Channels (periodic in x [and y], no-slip floor, ceiling at ``U(t)``) and periodic boxes.

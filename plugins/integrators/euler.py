@@ -23,6 +23,8 @@ NO_LINKS = np.zeros(0, dtype=np.int64)
 
 class Euler:
     order = 1
+    #: the reference of the links' step bound (framework.timestep.links_bound)
+    stiff_step_factor = 1.0
 
     def step(self, sim: Simulation, dt: float) -> StepReport:
         state = sim.state

@@ -37,6 +37,9 @@ MEMORY = "particle_velocity"  # U^{n-1/2}, in State.integrator
 
 class Midpoint:
     order = 2
+    #: its largest stable step against euler's, measured with fft over stiffness and density
+    #: (0.39 to 0.55; studies/stability): the links' step bound takes the smallest
+    stiff_step_factor = 0.39
 
     def step(self, sim: Simulation, dt: float) -> StepReport:
         state = sim.state

@@ -69,11 +69,10 @@ class Metrics(Observer):
         if interval < 0 or every < 0:
             raise ValueError(f"interval={interval} and every={every} must be >= 0 (0: about "
                              f"{SAMPLES} samples per run)")
-        spec = run.sim.spec
         if interval > 0:
             self.schedule = EveryTime(interval)
         else:
-            self.schedule = EverySteps(every or max(1, spec.n_steps // SAMPLES))
+            self.schedule = EverySteps(every or max(1, run.sim.n_steps // SAMPLES))
         self.time: list[float] = []
         self.values: dict[str, list[float]] = {}
         self.attrs: dict[str, tuple[str, str]] = dict(SERIES_ATTRS)

@@ -24,7 +24,7 @@ class Progress(Observer):
     name = "progress"
 
     def __init__(self, run: RunContext):
-        self.total = run.sim.spec.n_steps
+        self.total = run.sim.n_steps
         self.schedule = EverySteps(max(1, self.total // UPDATES))
         self._stack: contextlib.ExitStack | None = None
         self.bar = None

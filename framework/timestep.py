@@ -1,0 +1,186 @@
+"""The time step chosen for the user (``dt: auto``) and the bounds it comes from.
+
+Explicit immersed-boundary coupling is stable only for steps below a bound set by the stiffest
+links, the fluid's viscosity and density and the grid; explicit advection adds the CFL bound.
+``dt: auto`` takes the smallest of
+
+- the **stiffness bound** of the links (``stiffness_bound``): a particle of effective mass
+  ``m = C_MASS rho h**dim`` on a spring of stiffness ``s`` (the largest *stiffness load*, the
+  sum of ``dT/dl`` over a particle's links, ``stiffness_load``) with a fluid drag
+  ``gamma = C_DRAG mu h`` in 3D, ``C_DRAG mu / ln(H / h)`` in 2D (the drag of a Stokes point
+  force, ``H`` the domain's height) taken implicitly and the spring explicitly is stable for
+  ``dt < (gamma + sqrt(gamma**2 + 4 m s)) / s``: ``2 gamma / s`` when viscosity dominates
+  (``dt ~ mu / kappa`` in 2D, ``mu h / kappa`` in 3D) and ``2 sqrt(m / s)`` when inertia does
+  (``kappa dt**2 / (rho h**2)`` bounded).  ``C_DRAG`` and ``C_MASS`` (``CONSTANTS``, per
+  dimension) are fitted to the largest stable steps measured over stiffness, grid, viscosity
+  and density in ``studies/stability``;
+- the **advective bound** per piece of the lid schedule: the lid crosses at most one cell per
+  step (``U dt / h <= 1``) and, with explicit centred advection over implicit viscosity, the
+  von Neumann bound ``dt <= 2 nu / U**2``; ``U`` is the fastest ceiling speed up to the next
+  piece (after a slow-down the flow keeps its speed for a while; the step that lands on a
+  switch already sees the next speed);
+- the **resolution bound** ``duration / MIN_STEPS``;
+
+the first two times ``SAFETY``.  It is recomputed for every piece of the lid schedule (the
+ceiling speed changes there).  ``dt=VALUE`` overrides it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from framework.network import link_geometry
+
+if TYPE_CHECKING:
+    from framework.config import RunSpec
+    from framework.simulation import Simulation
+
+#: fraction of the smallest bound that ``dt: auto`` takes
+SAFETY = 0.5
+#: fitted constants ``(C_DRAG, C_MASS)`` of the stiffness bound per dimension
+#: (studies/stability/fit.json: 2D with the logarithmic drag over 42 cases, rms log error 0.11,
+#: at worst 1.23 times too large; 3D over 4 cases on one grid, rms 0.015)
+CONSTANTS = {2: (42.6, 16.7), 3: (44.0, 38.0)}
+#: a run takes at least this many steps
+MIN_STEPS = 100
+#: a time within this fraction of a step of a piece's start belongs to that piece
+TIME_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class TimeStep:
+    """The step size over a run: ``values[i]`` from ``starts[i]`` on, with the bound that set
+    it (``reasons[i]``, for the log) and whether ``dt: auto`` chose it."""
+
+    starts: tuple[float, ...]
+    values: tuple[float, ...]
+    reasons: tuple[str, ...]
+    auto: bool
+
+    def at(self, t: float) -> float:
+        """The step size (s) for a step starting at ``t``."""
+        i = int(np.searchsorted(self.starts, t + TIME_TOLERANCE * self.values[0],
+                                side="right")) - 1
+        return self.values[max(i, 0)]
+
+    @property
+    def smallest(self) -> float:
+        return min(self.values)
+
+    def describe(self) -> str:
+        """One line per piece: the step and the bound that chose it."""
+        if not self.auto:
+            return f"dt = {self.values[0]:g} s (given)"
+        parts = [f"from t = {t0:g} s: dt = {dt:.4g} s ({why})" if len(self.values) > 1 else
+                 f"dt = {dt:.4g} s ({why})"
+                 for t0, dt, why in zip(self.starts, self.values, self.reasons, strict=True)]
+        return "dt: auto, " + "; ".join(parts)
+
+
+def link_stiffness(sim: Simulation) -> np.ndarray:
+    """Stiffness of every intact link at the current positions (N/m in 3D, N/m per metre of
+    depth in 2D): the larger of ``dT/dl`` (by a difference of the law's tension, so any law
+    works) and, for a link in tension, the geometric stiffness ``T / l`` that resists turning
+    it (a compressed link's is negative: it does not stiffen the network)."""
+    table = sim.state.links
+    links = np.flatnonzero(table.alive)
+    points = sim.points(sim.state.positions)
+    _, length = link_geometry(points, sim.network, sim.grid, links)
+    delta = 1e-6 * sim.network.d0
+    lower = np.maximum(length - delta, 0.0)  # one-sided at a vanishing length
+    plus = sim.mechanics.tensions(links, length + delta, table, 0.0)
+    minus = sim.mechanics.tensions(links, lower, table, 0.0)
+    axial = np.abs(plus - minus) / (length + delta - lower)
+    tension = sim.mechanics.tensions(links, length, table, 0.0)
+    geometric = np.where(length > delta, np.maximum(tension, 0.0) / np.maximum(length, delta),
+                         0.0)
+    return np.maximum(axial, geometric)
+
+
+def stiffness_load(sim: Simulation) -> float:
+    """The largest sum of link stiffnesses on one particle (Gershgorin's bound on the
+    network's stiffness matrix, within a factor two); 0 without links."""
+    net = sim.network
+    if net is None or not sim.state.links.alive.any():
+        return 0.0
+    links = np.flatnonzero(sim.state.links.alive)
+    k = link_stiffness(sim)
+    n = net.n_particles
+    load = np.zeros(n)
+    for ends in (net.link_i[links], net.link_j[links]):
+        moving = ends < n
+        load += np.bincount(ends[moving], weights=k[moving], minlength=n)
+    return float(load.max())
+
+
+def stiffness_bound(load: float, mu: float, rho: float, h: float, dim: int, height: float,
+                    drag: float = 1.0) -> float:
+    """The largest stable step (s) of explicit links of stiffness load ``load`` coupled to a
+    fluid of viscosity ``mu`` (Pa s) and density ``rho`` (kg/m^3) on cells of size ``h`` (m) in
+    a domain ``height`` (m) high, whose step damps the links' stiff modes ``drag`` times as much
+    as backward Euler does.  In 2D the drag is that of a Stokes point force, ``4 pi mu /
+    ln(L / h)`` up to the constant (Stokes' paradox); in 3D ``~ mu h``."""
+    if load <= 0:
+        return math.inf
+    c_drag, c_mass = CONSTANTS[dim]
+    gamma = drag * c_drag * mu * (h if dim == 3 else 1.0 / math.log(height / h))
+    mass = c_mass * rho * h ** dim
+    return (gamma + math.sqrt(gamma * gamma + 4.0 * mass * load)) / load
+
+
+def links_bound(sim: Simulation) -> float:
+    """The stiffness bound (s) of ``sim``'s links at their current state, for its solver and
+    integrator: the solver's ``viscous_drag`` (1 for a backward-Euler viscous step, 0 for one
+    that does not damp grid-scale modes; 0 if it does not say) and the integrator's
+    ``stiff_step_factor`` (its largest stable step relative to ``euler``'s; 1 if it does not
+    say), both measured in studies/stability."""
+    if sim.network is None:
+        return math.inf
+    fluid, grid = sim.spec.fluid, sim.grid
+    drag = float(getattr(sim.solver, "viscous_drag", 0.0))
+    factor = float(getattr(sim.integrator, "stiff_step_factor", 1.0))
+    return factor * stiffness_bound(stiffness_load(sim), fluid.rho * fluid.nu, fluid.rho,
+                                    grid.h, grid.dim, grid.lengths[-1], drag)
+
+
+def advective_bound(speed: float, h: float, nu: float, advection: bool) -> float:
+    """The largest stable step (s) for a flow of speed ``speed`` (m/s): one cell per step, and
+    ``2 nu / U**2`` for explicit centred advection."""
+    if speed <= 0:
+        return math.inf
+    bound = h / speed
+    if advection:
+        bound = min(bound, 2.0 * nu / speed**2)
+    return bound
+
+
+def choose(spec: RunSpec, sim: Simulation) -> TimeStep:
+    """The step sizes of a run: ``spec.dt`` when given, else the smallest bound times
+    ``SAFETY`` on every piece of the lid schedule."""
+    if spec.dt is not None:
+        return TimeStep((0.0,), (float(spec.dt),), ("given",), auto=False)
+    grid, fluid = spec.grid, spec.fluid
+    bounds = {"stiffness": links_bound(sim), "resolution": spec.duration / MIN_STEPS}
+    starts = [0.0, *(t for t in spec.lid.times if 0.0 < t < spec.duration)]
+    values, reasons = [], []
+    for i in range(len(starts)):
+        # the flow keeps the fastest ceiling speed so far for a while after a slow-down, and
+        # the step that ends on a switch already sees the next speed
+        speed = max(abs(spec.lid(t)) for t in starts[: i + 2])
+        piece = dict(bounds)
+        piece["advection"] = advective_bound(speed, grid.h, fluid.nu, fluid.advection)
+        steps = {k: v if k == "resolution" else SAFETY * v for k, v in piece.items()}
+        name = min(steps, key=steps.get)
+        others = ", ".join(f"{k} {v:.3g} s" for k, v in piece.items()
+                           if k != name and math.isfinite(v))
+        values.append(steps[name])
+        chosen = (f"the resolution bound duration / {MIN_STEPS}" if name == "resolution" else
+                  f"{SAFETY:g} x the {name} bound {piece[name]:.3g} s")
+        reasons.append(chosen + (f"; bounds: {others}" if others else ""))
+    keep = [i for i in range(len(starts)) if i == 0 or values[i] != values[i - 1]]
+    return TimeStep(tuple(float(starts[i]) for i in keep), tuple(values[i] for i in keep),
+                    tuple(reasons[i] for i in keep), auto=True)
