@@ -5,9 +5,10 @@
 # 0.35 and 0.25^2 / 0.35 = 0.178571, zero-rest-length links of stiffness K / ds with K = 1,
 # points half a cell apart.  Dimensionless units (SI names, unit values).
 # Grid: N x N with scene.domain.Nx = Nz = N (64 here).  dt: auto takes half the membrane's
-# stiffness bound; IBAMR's step, dt = 1.6e-2 h / K (2.5e-4 at N = 64, studies/ellipse), is
-# dt=0.016/N.  The membrane observer records its enclosed area and semi-axes on the metrics
-# axis.
+# stiffness bound, 4.2e-3 s at N = 64: stable, but euler's O(dt) error then loses 0.55 % of the
+# area by t = 3.  The accuracy studies take IBAMR's step, dt = 0.016 / N (2.5e-4 at N = 64:
+# 0.08 %; studies/ellipse, studies/work_precision).  The membrane observer records its
+# enclosed area and semi-axes on the metrics axis.
 defaults:
   - override /breakage: none
 
