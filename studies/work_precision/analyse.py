@@ -458,7 +458,9 @@ def write_orders(table: pd.DataFrame, extra: dict) -> pd.DataFrame:
     return o
 
 
-def figure(table: pd.DataFrame) -> None:
+def figure(table: pd.DataFrame, cost: str = "cpu_seconds") -> None:
+    """One log-log panel per problem: error against ``cost`` (``cpu_seconds``, the one-thread
+    CPU time: ``work_precision.png``; or ``wall_clock_seconds``: ``work_precision_wall.png``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -479,17 +481,18 @@ def figure(table: pd.DataFrame) -> None:
                          marker="o" if integrator == "euler" else "s",
                          linestyle="-" if integrator == "euler" else "--")
             label = " / ".join(v for v in (solver, kernel, integrator) if v != "none")
-            hs = c[c.sweep == "h"].sort_values("cpu_seconds")
-            ax.loglog(hs.cpu_seconds, hs.error, label=label, **style)
+            hs = c[c.sweep == "h"].sort_values(cost)
+            ax.loglog(hs[cost], hs.error, label=label, **style)
             dts = c[c.sweep == "dt"]
-            ax.loglog(dts.cpu_seconds, dts.error, linestyle="none", marker=style["marker"],
+            ax.loglog(dts[cost], dts.error, linestyle="none", marker=style["marker"],
                       color=style["color"], markerfacecolor="none")
         for axis in (ax.xaxis, ax.yaxis):  # labels at 1, 2, 5 x 10^k, none on minor ticks
             axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
             axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
             axis.set_minor_formatter(NullFormatter())
         ax.set_title(MEASURES[measure], fontsize=9)
-        ax.set_xlabel("CPU time (s, one thread)")
+        ax.set_xlabel("CPU time (s, one thread)" if cost == "cpu_seconds" else
+                      "wall time (s, shared machine)")
         ax.set_ylabel("error")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=6)
@@ -497,7 +500,8 @@ def figure(table: pd.DataFrame) -> None:
         ax.axis("off")
     fig.suptitle("Work-precision: lines join the h sweep (dt tied to h), open markers are the "
                  "dt sweep on a fixed grid", fontsize=10)
-    fig.savefig(HERE / "work_precision.png", dpi=110)
+    name = "work_precision.png" if cost == "cpu_seconds" else "work_precision_wall.png"
+    fig.savefig(HERE / name, dpi=110)
     plt.close(fig)
 
 
@@ -506,6 +510,7 @@ def main() -> None:
     write_tables(table)
     o = write_orders(table, extra)
     figure(table)
+    figure(table, "wall_clock_seconds")
     print(o.to_string(index=False))
     print((HERE / "orders.md").read_text().split("## CPU seconds")[1])
 
