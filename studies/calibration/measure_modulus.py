@@ -5,9 +5,10 @@ until steady; ``framework.calibration.layer_modulus`` turns its strain and the c
 G.  The link stiffness is set directly (``spring.k_over_d0`` = kappa in 2D), so the measurement
 does not depend on any earlier calibration.  Also prints the free-network (static) estimate.
 
-    python studies/calibration/measure_modulus.py --seeds 0 1 2 3 --duration 0.25 \
+    python studies/calibration/measure_modulus.py --seeds 0 1 2 3 --duration 0.25 dt=1e-4 \
         scene.domain.Lx=400e-6 scene.domain.Nx=160 "scene.bodies.layer.shape.upper=[400e-6,40e-6]"
-    python studies/calibration/measure_modulus.py --scene shear_layer3d --kappa 0.4 --seeds 0 1 2
+    python studies/calibration/measure_modulus.py --scene shear_layer3d --kappa 0.4 dt=2.5e-4 \
+        --seeds 0 1 2
 
 In 3D kappa = k_over_d0 * d0 (N/m), so C = G d0 / kappa = G / k_over_d0 as in 2D.
 """

@@ -65,7 +65,7 @@ def particle_work(sim: Simulation) -> None:
     breakage verdict, link forces, weights, spread."""
     state = sim.state
     sim.interpolate(sim.weights(state.positions), state.velocity, 1e-3)
-    evaluation = sim.evaluate_forces(state.positions, sim.spec.dt)
+    evaluation = sim.evaluate_forces(state.positions, sim.dt)
     sim.mechanics.broken(evaluation.links, evaluation.length, evaluation.tension, state.links)
     sim.spread(SpreadingOperator(sim.grid, sim.kernel, state.positions), evaluation)
 
@@ -113,7 +113,7 @@ def main() -> None:
 
     # --- the targets ---------------------------------------------------------------------------
     sim = bench_sim(["experiment=bench_conceptual"])
-    dt = sim.spec.dt
+    dt = sim.dt
     for _ in range(30):
         sim.advance()
     fluid_only = bench_sim(["experiment=bench_conceptual", "~scene.bodies", "~scene.network"])
