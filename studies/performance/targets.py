@@ -28,7 +28,7 @@ import framework
 from framework.config import ConfigWarning
 from framework.grid import Grid
 from framework.ib import SpreadingOperator
-from framework.network import link_geometry
+from framework.network import link_forces, link_geometry
 from framework.protocols import FluidProperties
 from framework.registry import get
 from framework.simulation import Simulation
@@ -153,7 +153,10 @@ def main() -> None:
         ("tensions + breakage", lambda: sim.mechanics.broken(
             links, length, sim.mechanics.tensions(links, length, state.links, dt),
             state.links)),
-        ("link forces", lambda: evaluation.point_forces(net)),
+        # link_forces itself: ForceEvaluation.point_forces keeps its result for the state
+        ("link forces", lambda: link_forces(evaluation.points, net, evaluation.links,
+                                            evaluation.vec, evaluation.length,
+                                            evaluation.tension)),
         ("build spreading weights", lambda: SpreadingOperator(sim.grid, sim.kernel,
                                                               positions)),
         ("spread", lambda: operator.spread(particle)),
