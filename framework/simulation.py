@@ -85,6 +85,7 @@ class ForceEvaluation:
             if every is None:
                 every = link_forces(self.points, network, self.links, self.vec, self.length,
                                     self.tension)
+                every.flags.writeable = False  # shared: a caller that writes to it fails
                 object.__setattr__(self, "_every_link", every)  # a cache on a frozen record
             return every
         keep = ~np.isin(self.links, drop, assume_unique=True)
