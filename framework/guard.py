@@ -83,10 +83,12 @@ class Guard:
             outside = int(np.count_nonzero((z < -h) | (z > height + h)))
             if outside:
                 self.fail(f"{outside} particles left the domain through the "
-                          f"{'floor' if z.min() < 0 else 'ceiling'}", cause="domain")
+                          f"{'floor' if z.min() < -h else 'ceiling'}", cause="domain")
         self._stiff_mode(report)
 
     def _stiff_mode(self, report: StepReport) -> None:
+        """Count the steps in a row whose velocity increment reverses the last one and grows;
+        stop at ``STIFF_STEPS``."""
         velocity = report.particle_velocity
         if self.previous_velocity is not None and velocity.shape == self.previous_velocity.shape:
             increment = velocity - self.previous_velocity
