@@ -182,8 +182,7 @@ def _core(cfg: DictConfig) -> DictConfig:
     if bad:
         raise ConfigError(f"{bad[0]}: must be a finite number (no NaN or infinity)")
     run = _typed(RunSchema, raw, "")
-    duration = _positive("duration", run.duration)
-    _time_step(run.dt, duration)
+    _positive("duration", run.duration)
     if run.seed < 0:
         raise ConfigError(f"seed={run.seed}: must be a non-negative integer")
     if run.scene.initial_flow not in ("rest", "couette"):
@@ -322,6 +321,7 @@ def _warn_unused(run: DictConfig, choices: dict[str, PluginChoice], registry: Re
 def resolve(cfg: DictConfig, registry: Registry) -> RunSpec:
     """Typed, checked run parameters from a composed config."""
     run = _core(cfg)
+    dt = _time_step(run.dt, float(run.duration))
     grid = _grid(run.scene.domain)
     fluid = _fluid(run.scene.fluid)
     lid = _lid(run.scene.lid)
@@ -332,6 +332,6 @@ def resolve(cfg: DictConfig, registry: Registry) -> RunSpec:
     _warn_unused(run, choices, registry, grid, lid, bodies)
     return RunSpec(scene=str(run.scene.name), grid=grid, fluid=fluid, lid=lid,
                    initial_flow=str(run.scene.initial_flow), duration=float(run.duration),
-                   dt=_time_step(run.dt, float(run.duration)), seed=int(run.seed),
+                   dt=dt, seed=int(run.seed),
                    bodies=bodies, observers=observers,
                    resume=bool(run.resume), **choices)

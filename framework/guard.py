@@ -60,6 +60,7 @@ class Guard:
         self.sim = sim
         self.previous_velocity: np.ndarray | None = None
         self.previous_increment: np.ndarray | None = None
+        self.previous_size = 0.0  # the norm of ``previous_increment``
         #: reversed, growing steps in a row
         self.reversals = 0
         self.leak_warned = False
@@ -92,12 +93,12 @@ class Guard:
         velocity = report.particle_velocity
         if self.previous_velocity is not None and velocity.shape == self.previous_velocity.shape:
             increment = velocity - self.previous_velocity
-            size = float(np.sqrt(np.sum(increment * increment)))
-            last = self.previous_increment
+            size = math.sqrt(float(np.vdot(increment, increment)))
+            last, last_size = self.previous_increment, self.previous_size
             if last is not None and last.shape == increment.shape:
-                last_size = float(np.sqrt(np.sum(last * last)))
-                cosine = float(np.sum(increment * last)) / max(size * last_size, 1e-300)
-                loud = float(np.max(np.abs(increment))) * report.dt > NOISE * self.sim.grid.h
+                cosine = float(np.vdot(increment, last)) / max(size * last_size, 1e-300)
+                loud = max(float(increment.max()), -float(increment.min())) * report.dt \
+                    > NOISE * self.sim.grid.h
                 if loud and cosine < -REVERSAL and size > GROWTH * last_size:
                     self.reversals += 1
                 else:
@@ -105,7 +106,7 @@ class Guard:
                 if self.reversals >= STIFF_STEPS:
                     self.fail(f"the particles' velocity reverses and grows every step "
                               f"({self.reversals} steps in a row)", cause="stiff")
-            self.previous_increment = increment
+            self.previous_increment, self.previous_size = increment, size
         self.previous_velocity = velocity
 
     def stretched(self, length: np.ndarray, rest: np.ndarray, links: np.ndarray) -> None:

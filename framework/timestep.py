@@ -27,6 +27,7 @@ ceiling speed changes there).  ``dt=VALUE`` overrides it.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -62,9 +63,10 @@ class TimeStep:
     auto: bool
 
     def at(self, t: float) -> float:
-        """The step size (s) for a step starting at ``t``."""
-        i = int(np.searchsorted(self.starts, t + TIME_TOLERANCE * self.values[0],
-                                side="right")) - 1
+        """The step size (s) for a step starting at ``t`` (asked several times a step)."""
+        if len(self.values) == 1:
+            return self.values[0]
+        i = bisect.bisect_right(self.starts, t + TIME_TOLERANCE * self.values[0]) - 1
         return self.values[max(i, 0)]
 
     @property

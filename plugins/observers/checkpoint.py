@@ -89,7 +89,7 @@ class Checkpoint(Observer):
         self.copy_seconds = 0.0
 
     def start(self, sim: Simulation, resumed: bool) -> None:
-        if self.keep_every and self.path is not None:
+        if self.keep_every:  # 0 without a run folder
             self._keep(sim)
 
     def observe(self, sim: Simulation) -> None:

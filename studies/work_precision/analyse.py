@@ -385,6 +385,11 @@ def ellipse_report(extra: dict) -> list[str]:
     return lines + [""]
 
 
+def section(title: str, intro: str, header: str, rule: str, rows: list[str]) -> list[str]:
+    """A markdown section: its title, a sentence, and a table."""
+    return [f"## {title}", "", intro, "", header, rule, *rows, ""]
+
+
 def write_orders(table: pd.DataFrame, extra: dict) -> pd.DataFrame:
     o = orders(table)
     lines = ["# Observed orders, fastest runs, the ellipse report", "",
@@ -416,37 +421,34 @@ def write_orders(table: pd.DataFrame, extra: dict) -> pd.DataFrame:
         lines += ellipse_report(extra)
     circle = table[table.measure == "circle_pressure"]
     if not circle.empty:
-        lines += ["## Pressurised circle: the measured jump", "",
-                  "Mean pressure more than 4 cells inside minus more than 4 cells outside, "
-                  "against K / R = 4 (h sweep):", "",
-                  "| solver | kernel | integrator | N | jump | jump / (K/R) - 1 | L1 error |",
-                  "|---|---|---|---:|---:|---:|---:|"]
-        for _, r in circle[circle.sweep == "h"].sort_values(
-                ["solver", "kernel", "integrator", "n"]).iterrows():
-            lines.append(f"| {r.solver} | {r.kernel} | {r.integrator} | {r.n} | "
-                         f"{4 * r.quantity:.6f} | {r.jump_error:+.2e} | {r.error:.3e} |")
-        lines.append("")
+        lines += section(
+            "Pressurised circle: the measured jump",
+            "Mean pressure more than 4 cells inside minus more than 4 cells outside, against "
+            "K / R = 4 (h sweep):",
+            "| solver | kernel | integrator | N | jump | jump / (K/R) - 1 | L1 error |",
+            "|---|---|---|---:|---:|---:|---:|",
+            [f"| {r.solver} | {r.kernel} | {r.integrator} | {r.n} | {4 * r.quantity:.6f} | "
+             f"{r.jump_error:+.2e} | {r.error:.3e} |" for _, r in circle[circle.sweep == "h"]
+             .sort_values(["solver", "kernel", "integrator", "n"]).iterrows()])
     if "floc_confinement" in extra:
-        lines += ["## Floc: the error floor against the channel height", "",
-                  "The same floc (R = 15 um, h = 3.125 um, d0 = 0.8 h) at mid-gap, shear rate "
-                  "10 1/s, fft / peskin4 / midpoint, dt = 1.25e-4 s:", "",
-                  "| H (um) | 2R / H | omega (1/s) | omega / (-gamma/2) - 1 |",
-                  "|---:|---:|---:|---:|"]
-        for r in sorted(extra["floc_confinement"], key=lambda r: r["H"]):
-            lines.append(f"| {1e6 * r['H']:.0f} | {30e-6 / r['H']:.2f} | {r['omega']:.4f} | "
-                         f"{100 * r['error']:+.2f} % |")
-        lines.append("")
+        lines += section(
+            "Floc: the error floor against the channel height",
+            "The same floc (R = 15 um, h = 3.125 um, d0 = 0.8 h) at mid-gap, shear rate 10 1/s, "
+            "fft / peskin4 / midpoint, dt = 1.25e-4 s:",
+            "| H (um) | 2R / H | omega (1/s) | omega / (-gamma/2) - 1 |", "|---:|---:|---:|---:|",
+            [f"| {1e6 * r['H']:.0f} | {30e-6 / r['H']:.2f} | {r['omega']:.4f} | "
+             f"{100 * r['error']:+.2f} % |"
+             for r in sorted(extra["floc_confinement"], key=lambda r: r["H"])])
     if "conceptual_scaled" in extra:
-        lines += ["## Conceptual scene with the network refined with the grid", "",
-                  "d0 = 5 um x 64 / Nz (d0 / h = 1.07), a new random network per level, "
-                  "fft / peskin4 / midpoint, t = 0.3 s:", "",
-                  "| Nx x Nz | d0 (um) | particles | dt (s) | top dx (um) | CPU (s) |",
-                  "|---|---:|---:|---:|---:|---:|"]
-        for r in sorted(extra["conceptual_scaled"], key=lambda r: r["n"]):
-            lines.append(f"| {2 * r['n']} x {r['n']} | {5 * 64 / r['n']:.3g} | "
-                         f"{r['particles']} | {r['dt']:.3g} | {1e6 * r['dx']:.4f} | "
-                         f"{r['cpu_seconds']:.1f} |")
-        lines.append("")
+        lines += section(
+            "Conceptual scene with the network refined with the grid",
+            "d0 = 5 um x 64 / Nz (d0 / h = 1.07), a new random network per level, "
+            "fft / peskin4 / midpoint, t = 0.3 s:",
+            "| Nx x Nz | d0 (um) | particles | dt (s) | top dx (um) | CPU (s) |",
+            "|---|---:|---:|---:|---:|---:|",
+            [f"| {2 * r['n']} x {r['n']} | {5 * 64 / r['n']:.3g} | {r['particles']} | "
+             f"{r['dt']:.3g} | {1e6 * r['dx']:.4f} | {r['cpu_seconds']:.1f} |"
+             for r in sorted(extra["conceptual_scaled"], key=lambda r: r["n"])])
     if "failed" in extra:
         lines += ["## Runs that went unstable (left out of every table)", ""]
         lines += [f"- {line}" for line in extra["failed"]] + [""]
