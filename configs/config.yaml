@@ -13,6 +13,7 @@ defaults:
   - observers: [metrics, detachment, membrane, snapshots, checkpoint, progress, figure]
   - scene: conceptual
   - experiment: null
+  - override hydra/help: biofilm_ib
 
 dt: auto          # s, or auto: the stiffness, advective and resolution bounds (framework.timestep)
 seed: 0           # network perturbation and anything else random
