@@ -5,6 +5,7 @@ them."""
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import pytest
@@ -50,6 +51,96 @@ def test_every_core_setting_declares_its_meaning(schema):
     for f in dataclasses.fields(schema):
         if f.name not in groups:
             assert "doc" in f.metadata and f.metadata["doc"].text, f"{schema.__name__}.{f.name}"
+
+
+def _page(name: str) -> str:
+    return (ROOT / "docs" / "config" / name).read_text()
+
+
+def _row(page: str, setting: str, section: str = "") -> list[str]:
+    """The cells of the row of ``setting`` in a committed page's table (the first after the
+    heading that starts with ``section``, if given)."""
+    lines = _page(page).splitlines()
+    if section:
+        lines = lines[next(i for i, line in enumerate(lines) if line.startswith(section)):]
+    for line in lines:
+        if line.startswith(f"| `{setting}` |"):
+            return [cell.strip() for cell in re.split(r"(?<!\\)\|", line)[1:-1]]
+    raise AssertionError(f"{setting} has no row in docs/config/{page} {section}")
+
+
+def test_dt_shows_its_real_type_and_what_auto_means():
+    name, typ, default, unit, _ = _row("run.md", "dt")
+    assert (typ, default, unit) == (r"auto \| float", "`auto`", "s")
+    assert "## `dt: auto`" in _page("run.md")
+    assert "stiffness bound" in _page("run.md") and "resolution bound" in _page("run.md")
+
+
+def test_the_index_links_every_page():
+    index = _page("README.md")
+    for name in configdoc.pages(REGISTRY):
+        if name != "README.md":
+            assert f"]({name})" in index, name
+
+
+def test_every_experiment_file_has_its_section():
+    page = _page("experiment.md")
+    files = sorted((ROOT / "configs" / "experiment").glob("*.yaml"))
+    assert files
+    for path in files:
+        assert f"## `experiment={path.stem}`" in page, path.name
+    assert "| `spring.G` | `0.1,0.3,1.0` | Pa |" in page  # detachment_sweep's swept values
+    assert "Sweeps (27 runs)" in page
+
+
+def test_the_hydra_page_has_the_settings_the_guide_uses_and_the_slurm_launchers_keys():
+    from omegaconf import OmegaConf
+
+    page = _page("hydra.md")
+    for key in ("hydra.run.dir", "hydra.sweep.dir", "hydra.sweep.subdir", "hydra.searchpath",
+                "hydra.launcher.n_jobs"):
+        assert f"| `{key}` |" in page, key
+    for launcher in ("joblib", "submitit_local", "submitit_slurm", "slurm"):
+        assert f"| `hydra/launcher={launcher}` |" in page, launcher
+    slurm = ROOT / "configs" / "hydra" / "launcher" / "slurm.yaml"
+    keys = [k for k in OmegaConf.load(slurm) if k != "defaults"]
+    assert {"partition", "timeout_min", "mem_gb", "array_parallelism"} <= set(keys)
+    for key in keys:
+        assert f"| `hydra.launcher.{key}` |" in page, key
+    assert _row("hydra.md", "hydra.launcher.timeout_min")[1:] == [
+        "`240`", "wall-clock limit per job, minutes"]  # the file's default and comment
+
+
+def test_the_joblib_default_on_the_hydra_page_is_the_launchers():
+    config = pytest.importorskip("hydra_plugins.hydra_joblib_launcher.config")
+    assert configdoc.JOBLIB_N_JOBS == config.JobLibLauncherConf.n_jobs
+
+
+def test_the_bodies_own_spring_law_is_documented_and_its_example_works():
+    from framework import api
+    from framework.config import resolve
+
+    page = _page("scene.md")
+    assert "## `scene.bodies.NAME.spring`" in page
+    for name in REGISTRY.available()["spring"]:
+        for p in settings_parameters("spring", REGISTRY.get("spring", name)):
+            assert f"| `scene.bodies.NAME.spring.{p.name}` |" in page, (name, p.name)
+    body, law = configdoc.BODY_SPRING_EXAMPLE
+    spec = resolve(api.compose([configdoc.body_spring_override(body, law)], registry=REGISTRY),
+                   REGISTRY)
+    laws = {b.body.name: b.spring for b in spec.bodies}
+    assert laws[body].name == law["name"]
+    assert {k: laws[body].params[k] for k in law if k != "name"} == \
+        {k: v for k, v in law.items() if k != "name"}
+
+
+def test_the_metrics_schedule_reads_as_sentences():
+    from plugins.observers.metrics import SAMPLES
+
+    section = "## `observers.metrics`"
+    interval = _row("observers.md", "interval", section)[4]
+    assert "see every" not in interval and "every `every` steps" in interval
+    assert f"about {SAMPLES} samples per run" in _row("observers.md", "every", section)[4]
 
 
 def guide_blocks(path: Path) -> list[tuple[str, str, str | None]]:

@@ -62,10 +62,12 @@ class Metrics(Observer):
     series_attrs = SERIES_ATTRS
 
     def __init__(self, run: RunContext,
-                 interval: Annotated[float, Doc("s", "simulated time between samples (0: "
-                                                     "see every)")] = 0.0,
-                 every: Annotated[int, Doc("", "steps between samples (0 with interval 0: "
-                                               "about 200 per run)")] = 0):
+                 interval: Annotated[float, Doc("s", "simulated time between samples, landed "
+                                                     "on exactly; 0: sampled every `every` "
+                                                     "steps instead")] = 0.0,
+                 every: Annotated[int, Doc("", "steps between samples when interval is 0; "
+                                               f"with both 0, about {SAMPLES} samples per run "
+                                               f"(every n_steps // {SAMPLES} steps)")] = 0):
         if interval < 0 or every < 0:
             raise ValueError(f"interval={interval} and every={every} must be >= 0 (0: about "
                              f"{SAMPLES} samples per run)")
