@@ -16,7 +16,15 @@ drawn to disk.  The kinds:
     ``slice_y`` (Figure 4f; needs ``observers.snapshots.force=true``), with the particles near
     each plane.
 ``series``
-    the time series: broken links, detached fraction, elastic energy and every ``tip_*`` series.
+    the time series: broken links, detached fraction, elastic energy and every ``tip_*`` series,
+    less those that cannot change in the run (broken links under ``breakage=none``, the
+    detached fraction when nothing was attached).  Counts (broken links, fragments) are on an
+    integer axis from 0, fractions from 0; units are written plainly (``J/m``, ``µm``,
+    ``mm/s``).
+
+``sweep_figure(ds, series, by)`` draws a collected sweep (``framework.collect``): one line per
+run over its own whole time range, coloured by the first swept setting (``by`` picks another)
+and styled by the second, runs that did not complete dashed and grey, a legend of the values.
 
 Style.  The flow speed uses a colour map that is light where the flow is slow (``YlGnBu``, cut
 before its darkest blue) so that the biomass, which sits in the slow flow near the floor, is
@@ -28,7 +36,8 @@ stops short of its darkest blue, so they stay visible over the fastest flow too.
 
 ``default_figure(ds)`` is what a run writes as ``figure.png``; ``movie(ds, path)`` writes one
 frame per snapshot (MP4 with ffmpeg, else GIF); ``main`` is the console script
-``biofilm-ib-plot``.
+``biofilm-ib-plot`` (``--kind sweep`` for a collected sweep), which opens files through
+``framework.readers``: a wrong file is one line.
 
 The functions build ``Figure`` objects without ``pyplot``: they never touch a GUI backend and
 leave nothing in pyplot's list of open figures (save with ``fig.savefig``; a notebook shows a
@@ -51,8 +60,9 @@ from matplotlib import colors as mcolors
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure, SubFigure
 from matplotlib.lines import Line2D
-from matplotlib.ticker import ScalarFormatter
+from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
+from framework import readers
 from framework.grid import CHANNEL, Grid, minimum_image, result_grid, wrap
 
 PROGRAM = "biofilm-ib-plot"
@@ -530,9 +540,53 @@ def _slices_size(ds: xr.Dataset, force: bool) -> tuple[float, float]:
 
 # --- time series ---------------------------------------------------------------------------
 SERIES = ("broken_links", "detached_fraction", "elastic_energy")
+SERIES_COLOUR = "#225ea8"
+
+
+def _plugins(ds: xr.Dataset) -> dict[str, str]:
+    """The attribute ``plugins`` ("solver=fft, ..., breakage=none, ...") as a dict."""
+    pairs = (p.split("=", 1) for p in str(ds.attrs.get("plugins", "")).split(",") if "=" in p)
+    return {k.strip(): v.strip() for k, v in pairs}
+
+
+def _link_count(ds: xr.Dataset) -> int | None:
+    """How many links the run has (anchor links included); None when the dataset does not
+    tell (a hand-made dataset without the network)."""
+    if "n_particle_links" in ds.attrs:
+        return int(ds.attrs["n_particle_links"]) + int(ds.attrs.get("n_anchor_links", 0))
+    if "link" in ds.dims:
+        return ds.sizes["link"]
+    if readers.kind_of(ds) == readers.RESULT:
+        return 0  # a result without the network table has no bodies
+    return None
+
+
+def _nothing_attached(ds: xr.Dataset) -> bool:
+    """Whether the run started with no biomass attached to the floor (no anchors)."""
+    if int(ds.attrs.get("initially_attached_particles", 1)) == 0:
+        return True
+    if int(ds.attrs.get("n_anchor_links", 1)) == 0:
+        return True
+    return "anchor" in ds.dims and ds.sizes["anchor"] == 0
+
+
+def _cannot_change(ds: xr.Dataset, name: str) -> str | None:
+    """Why the series ``name`` cannot change in this run (None if it can): a figure leaves
+    such a series out instead of drawing a flat line at 0."""
+    if name == "broken_links":
+        if _plugins(ds).get("breakage") == "none":
+            return "breakage=none"
+        if _link_count(ds) == 0:
+            return "no links"
+    if name.startswith("detached_fraction") and _nothing_attached(ds):
+        return "nothing attached"
+    return None
 
 
 def _series_names(ds: xr.Dataset, series: Sequence[str] | None) -> list[str]:
+    """The series to draw: those asked for (every one, as asked), or by default broken
+    links, detached fraction, elastic energy and every ``tip_*``, less those that cannot
+    change in this run (``_cannot_change``)."""
     if series is not None:
         missing = [s for s in series if s not in ds or ds[s].dims != ("time",)]
         if missing:
@@ -540,12 +594,16 @@ def _series_names(ds: xr.Dataset, series: Sequence[str] | None) -> list[str]:
             raise ValueError(f"series {', '.join(missing)} not in this result; available: "
                              f"{', '.join(available)}")
         return list(series)
-    names = [s for s in SERIES if s in ds and ds[s].dims == ("time",)]
-    names += sorted(n for n, v in ds.data_vars.items() if n.startswith("tip_")
-                    and v.dims == ("time",))
+    present = [s for s in SERIES if s in ds and ds[s].dims == ("time",)]
+    present += sorted(n for n, v in ds.data_vars.items() if n.startswith("tip_")
+                      and v.dims == ("time",))
+    reasons = {s: _cannot_change(ds, s) for s in present}
+    names = [s for s in present if reasons[s] is None]
     if not names:
+        why = sorted({r for r in reasons.values() if r})
         raise ValueError("this result has none of the series " + ", ".join(SERIES)
-                         + " or tip_*")
+                         + " or tip_*" + (f" that can change in it ({', '.join(why)})"
+                                          if why else ""))
     return names
 
 
@@ -554,17 +612,47 @@ def _series(fig: Figure | SubFigure, ds: xr.Dataset, names: list[str]) -> None:
     t = np.asarray(ds.time.values, dtype=float)
     for ax, name in zip(axes, names, strict=True):
         var = ds[name]
-        scale, units = READABLE.get(var.attrs.get("units"), (1.0, var.attrs.get("units")))
-        ax.plot(t, scale * np.asarray(var.values, dtype=float), color="#225ea8",
-                linewidth=1.2)
+        scale, units = _readable(var.attrs.get("units"))
+        values = scale * np.asarray(var.values, dtype=float)
+        line, = ax.plot(t, values, color=SERIES_COLOUR, linewidth=1.2)
+        line.set_gid(name)
         ax.set_ylabel(_series_label(name, units))
+        _value_axis(ax, name, var.attrs.get("units"), values)
         ax.grid(True, linewidth=0.4, alpha=0.5)
     axes[-1].set_xlabel(f"time ({ds.time.attrs.get('units', 's')})")
     axes[0].set_title(ds.attrs.get("title", ""), fontsize="medium")
 
 
-#: stored units -> (factor, shown units): lengths in um and speeds in mm/s, as in the panels
-READABLE = {"m": (UM, "µm"), "m s-1": (MM, "mm/s"), "1": (1.0, None)}
+#: stored units -> (factor, shown units): lengths in µm, areas in µm², speeds in mm/s, as in the
+#: panels; "1" (dimensionless) shows no units
+READABLE = {"m": (UM, "µm"), "m2": (UM * UM, "µm²"), "m s-1": (MM, "mm/s"), "1": (1.0, None)}
+SUPERSCRIPTS = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _plain_units(units: str) -> str:
+    """UDUNITS text as read on an axis: ``"J m-1"`` -> ``"J/m"``, ``"N m-3"`` -> ``"N/m³"``,
+    ``"s-1"`` -> ``"1/s"``; text it cannot parse is returned as it is."""
+    above, below = [], []
+    for token in units.split():
+        symbol = token.rstrip("-0123456789")
+        power = token[len(symbol):]
+        if not symbol.isalpha() or (power and not power.lstrip("-").isdigit()):
+            return units
+        exponent = int(power) if power else 1
+        shown = symbol + (str(abs(exponent)).translate(SUPERSCRIPTS) if abs(exponent) != 1
+                          else "")
+        (above if exponent > 0 else below).append(shown)
+    if not below:
+        return " ".join(above)
+    bottom = below[0] if len(below) == 1 else f"({' '.join(below)})"
+    return f"{' '.join(above) or '1'}/{bottom}"
+
+
+def _readable(units) -> tuple[float, str | None]:
+    """(factor, units shown) for a series stored in ``units``."""
+    if units in READABLE:
+        return READABLE[units]
+    return 1.0, (_plain_units(str(units)) if units else None)
 
 
 def _series_label(name: str, units) -> str:
@@ -572,8 +660,195 @@ def _series_label(name: str, units) -> str:
     return f"{label} ({units})" if units else label
 
 
+#: words in the names of series that are never negative (besides counts): drawn from 0
+NON_NEGATIVE = ("fraction", "energy")
+#: counts by name: on a shared time axis of a sweep they may be interpolated between whole values
+COUNTS = ("broken_links", "intact_links", "fragments")
+
+
+def _value_axis(ax, name: str, units, values: np.ndarray) -> None:
+    """Counts (``COUNTS``, or dimensionless and whole) on an integer axis from 0, fractions and
+    energies from 0: never a negative axis around zeros (0 to 1 when all are 0).  A series with
+    a negative value keeps matplotlib's limits."""
+    finite = values[np.isfinite(values)]
+    if finite.size == 0 or float(np.min(finite)) < 0:
+        return
+    count = name in COUNTS or (units == "1" and "fraction" not in name
+                               and bool(np.all(finite == np.round(finite))))
+    if not (count or any(word in name for word in NON_NEGATIVE)):
+        return
+    if count:
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    top = ax.get_ylim()[1] if float(np.max(finite)) > 0 else 1.0
+    ax.set_ylim(0.0, top)
+
+
+# --- a collected sweep ---------------------------------------------------------------------
+#: line styles of the second swept setting ("--" is kept for runs that did not complete)
+SWEEP_STYLES = ("-", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
+SWEEP_CMAP = matplotlib.colormaps["viridis"]
+DISTINCT = matplotlib.colormaps["tab10"].colors
+NOT_COMPLETE_GREY = np.array(mcolors.to_rgba("0.6"))
+#: at most this many runs get a legend entry each; more get one entry per value
+MAX_LEGEND_RUNS = 20
+
+
+def _run_setting(ds: xr.Dataset, key: str) -> bool:
+    return key in ds.variables and ds[key].dims == ("run",)
+
+
+def _sweep_keys(ds: xr.Dataset, by: str | None) -> tuple[str, str | None]:
+    """(the setting that colours the lines, the one that styles them or None)."""
+    swept = [k for k in str(ds.attrs.get("swept", "")).split() if _run_setting(ds, k)]
+    if by is not None:
+        if not _run_setting(ds, by):
+            raise ValueError(f"by={by!r}: not a setting along run; swept: "
+                             f"{', '.join(swept) or 'none'}")
+        others = [k for k in swept if k != by]
+        return by, (others[0] if others else None)
+    if not swept:
+        return "run", None
+    return swept[0], (swept[1] if len(swept) > 1 else None)
+
+
+def _value_text(value) -> str:
+    if isinstance(value, (float, np.floating)):
+        return f"{float(value):g}"
+    return str(value)
+
+
+def _palette(values: np.ndarray) -> dict:
+    """A colour per distinct value: a sequential map over sorted numbers (by rank, so that
+    neighbours differ), distinct colours for strings and booleans."""
+    distinct = list(dict.fromkeys(values.tolist()))
+    numeric = np.issubdtype(values.dtype, np.number) and values.dtype != bool
+    if numeric:
+        distinct = sorted(distinct)
+        where = np.linspace(0.0, 0.85, len(distinct)) if len(distinct) > 1 else [0.4]
+        return {v: SWEEP_CMAP(w) for v, w in zip(distinct, where, strict=True)}
+    return {v: DISTINCT[k % len(DISTINCT)] for k, v in enumerate(distinct)}
+
+
+def _run_curves(ds: xr.Dataset, name: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each run's finite (time (s), value) pairs of the series ``name``, in any collected
+    layout: ragged (``NAME(run, sample)`` with ``time(run, sample)``, NaN padding), on a shared
+    time axis (``NAME(run, time)``, NaN outside a run's samples or at holes)."""
+    var = ds[name]
+    values = np.asarray(var.values, dtype=float)
+    time = np.asarray(ds["time"].values, dtype=float)
+    if var.dims == ("run", "sample"):
+        if ds["time"].dims != ("run", "sample"):
+            raise ValueError(f"series {name} is per sample but time is not time(run, sample)")
+        times = time
+    else:
+        times = np.broadcast_to(time, values.shape)
+    curves = []
+    for t, v in zip(times, values, strict=True):
+        keep = np.isfinite(t) & np.isfinite(v)
+        curves.append((t[keep], v[keep]))
+    return curves
+
+
+def _sweep_series(ds: xr.Dataset) -> list[str]:
+    """The series of a collected sweep: variables over run and time (or sample)."""
+    return [n for n, v in ds.data_vars.items() if v.dims in (("run", "time"), ("run", "sample"))]
+
+
+def sweep_figure(ds: xr.Dataset, series: str = "broken_links", by: str | None = None) -> Figure:
+    """One line per run of a collected sweep (``framework.collect``, ``biofilm-ib-collect``):
+    the time series ``series`` over time (s), coloured by the first swept setting (the
+    attribute ``swept``; ``by`` picks another setting along ``run``) and styled by the second.
+
+    Every run's whole curve is drawn from its finite samples, whatever the layout (module
+    ``framework.collect``: ragged or on a shared time axis).  Runs that did not complete are
+    dashed, greyed and marked in the legend; runs without data are left out and named in a
+    note above the axes (its left title).  Bad input raises a one-line ``ValueError``.
+    """
+    kind = readers.kind_of(ds)
+    if kind is not None:
+        readers.require(ds, readers.SWEEP, PROGRAM)
+    elif "run" not in ds.dims:
+        raise ValueError("not a collected sweep: no run dimension")
+    available = _sweep_series(ds)
+    if series not in available:
+        raise ValueError(f"series {series} not in this sweep; available: "
+                         f"{', '.join(available) or 'none'}")
+    colour_key, style_key = _sweep_keys(ds, by)
+    colour_values = np.asarray(ds[colour_key].values)
+    palette = _palette(colour_values)
+    styles = {}
+    if style_key is not None:
+        style_values = np.asarray(ds[style_key].values)
+        distinct = list(dict.fromkeys(style_values.tolist()))
+        if np.issubdtype(style_values.dtype, np.number) and style_values.dtype != bool:
+            distinct = sorted(distinct)
+        styles = {v: SWEEP_STYLES[k % len(SWEEP_STYLES)] for k, v in enumerate(distinct)}
+    status = (np.asarray(ds["status"].values).astype(str) if "status" in ds.variables
+              else np.full(ds.sizes["run"], "complete"))
+    runs = np.asarray(ds["run"].values) if "run" in ds.variables else np.arange(ds.sizes["run"])
+    var = ds[series]
+    scale, units = _readable(var.attrs.get("units"))
+
+    fig = Figure(figsize=(8.5, 4.8), dpi=120, layout="constrained")
+    ax = fig.subplots()
+    per_run = ds.sizes["run"] <= MAX_LEGEND_RUNS
+    drawn, skipped, not_complete = [], [], False
+    for i, (t, v) in enumerate(_run_curves(ds, series)):
+        keys = [colour_key] + ([style_key] if style_key else [])
+        label = ", ".join(f"{k} = {_value_text(ds[k].values[i])}" for k in keys)
+        if t.size == 0:
+            skipped.append(f"run {runs[i]} ({label}, {status[i]})")
+            continue
+        colour = np.array(mcolors.to_rgba(palette.get(colour_values[i], "0.3")))
+        style = styles.get(ds[style_key].values[i], "-") if style_key else "-"
+        if status[i] != "complete":
+            colour, style = 0.5 * colour + 0.5 * NOT_COMPLETE_GREY, "--"
+            label += f" ({status[i]})"
+            not_complete = True
+        line, = ax.plot(t, scale * v, color=tuple(colour), linestyle=style, linewidth=1.3,
+                        label=label if per_run else "_nolegend_")
+        line.set_gid(f"run {runs[i]}")
+        drawn.append(scale * v)
+    if not drawn:
+        raise ValueError(f"no run of this sweep has data for {series}")
+    values = np.concatenate(drawn)
+    if per_run:
+        handles, labels = ax.get_legend_handles_labels()
+    else:
+        handles = [Line2D([], [], color=c, label=f"{colour_key} = {_value_text(v)}")
+                   for v, c in palette.items()]
+        handles += [Line2D([], [], color="black", linestyle=s,
+                           label=f"{style_key} = {_value_text(v)}") for v, s in styles.items()]
+        if not_complete:
+            handles.append(Line2D([], [], color=NOT_COMPLETE_GREY, linestyle="--",
+                                  label="did not complete"))
+        labels = [h.get_label() for h in handles]
+    ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              fontsize="small", frameon=False)
+    ax.set_xlabel(f"time ({ds['time'].attrs.get('units', 's')})")
+    ax.set_ylabel(_series_label(series, units))
+    _value_axis(ax, series, var.attrs.get("units"), values)
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    if skipped:
+        ax.set_title("no data: " + "; ".join(skipped), loc="left", fontsize="small",
+                     color="0.3")
+    fig.suptitle(ds.attrs.get("title", ""), fontsize="medium")
+    return fig
+
+
 # --- public --------------------------------------------------------------------------------
+def _not_a_sweep(ds: xr.Dataset) -> None:
+    """A collected sweep given to a single-run figure: one line that says what to use."""
+    if readers.kind_of(ds) == readers.SWEEP:
+        raise readers.ReaderError("this is a collected sweep: draw it with "
+                                  "plots.sweep_figure (biofilm-ib-plot --kind sweep)")
+
+
 def _check_kind(ds: xr.Dataset, kind: str, colour: str) -> None:
+    _not_a_sweep(ds)
+    if kind == "sweep":
+        raise ValueError("kind 'sweep' is drawn by plots.sweep_figure(ds) from a collected "
+                         "sweep")
     if kind not in KINDS:
         raise ValueError(f"kind {kind!r}: allowed are {', '.join(KINDS)}")
     if colour not in COLOURS:
@@ -597,8 +872,10 @@ def figure(ds: xr.Dataset, kind: str = "panels", times=None, colour: str = "body
     ``colour``: particles by ``"body"`` or by ``"attached"``/detached.  ``slice_z`` and
     ``slice_y`` (m): the planes of ``slices`` (nearest cell centres; default mid-height and
     mid-width).  ``series``: the names for ``kind="series"`` (default: broken links, detached
-    fraction, elastic energy and every ``tip_*``).  Bad input raises ``ValueError`` with a
-    one-line message that says what is available.
+    fraction, elastic energy and every ``tip_*``, less those that cannot change in the run:
+    broken links under ``breakage=none`` or without links, the detached fraction when nothing
+    was attached).  Bad input raises ``ValueError`` with a one-line message that says what is
+    available.
     """
     _check_kind(ds, kind, colour)
     if kind == "series":
@@ -634,6 +911,7 @@ def default_figure(ds: xr.Dataset, colour: str = "body") -> Figure:
     without bodies: the horizontal slice of flow speed.  A result without snapshots gets the
     ``series`` figure.
     """
+    _not_a_sweep(ds)
     if _snapshot_times(ds).size == 0:
         return figure(ds, "series")
     if _dimensions(ds) == 2:
@@ -748,6 +1026,10 @@ def movie(ds: xr.Dataset, path: str | Path, kind: str | None = None, fps: int = 
 
 
 # --- the console script --------------------------------------------------------------------
+#: the kinds of the console script: the figures of a result, and ``sweep`` of a collected sweep
+CLI_KINDS = (*KINDS, "sweep")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit status 2
         self.exit(2, f"{PROGRAM}: {message}\n")
@@ -755,13 +1037,20 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog=PROGRAM, description="Draw a figure or a movie from a biofilm-ib result "
-                                          "file (result.nc).")
-    p.add_argument("result", type=Path, help="the result file")
+                                          "file (result.nc), or the runs of a collected sweep "
+                                          "(sweep.nc, --kind sweep).")
+    p.add_argument("result", type=Path, help="the result file (or the collected sweep)")
     p.add_argument("-o", "--output", type=Path,
                    help="figure file (default: figure.png, or KIND.png with --kind, beside "
                         "the result; with --movie only, no figure)")
-    p.add_argument("--kind", choices=KINDS, help="panels (2D), particles3d, slices (3D), "
-                                                 "series (default: the run's figure.png)")
+    p.add_argument("--kind", choices=CLI_KINDS,
+                   help="panels (2D), particles3d, slices (3D), series (default: the run's "
+                        "figure.png); sweep: one line per run of a collected sweep")
+    p.add_argument("--series", nargs="+", metavar="NAME",
+                   help="the time series to draw (series: default broken links, detached "
+                        "fraction, elastic energy, tip_*; sweep: one, default broken_links)")
+    p.add_argument("--by", metavar="KEY", help="sweep: the setting that colours the lines "
+                                               "(default: the first swept one)")
     p.add_argument("--times", type=float, nargs="+", metavar="T",
                    help="snapshot times (s), the nearest snapshot each")
     p.add_argument("--colour", "--color", choices=COLOURS, default="body",
@@ -778,39 +1067,63 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _sweep_main(args: argparse.Namespace) -> list[str]:
+    """``--kind sweep``: the figure of a collected sweep; returns the paths written."""
+    if args.movie is not None:
+        raise ValueError("--movie draws one run's snapshots, not a collected sweep")
+    if args.series is not None and len(args.series) != 1:
+        raise ValueError(f"--kind sweep draws one series; got {len(args.series)}")
+    ds = readers.open_result(args.result, PROGRAM, want=readers.SWEEP)
+    series = args.series[0] if args.series else "broken_links"
+    fig = sweep_figure(ds, series=series, by=args.by)
+    out = args.output or args.result.with_name("sweep.png")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=args.dpi or 150)
+    return [str(out)]
+
+
+def _result_main(args: argparse.Namespace) -> list[str]:
+    """Every other kind: a figure and/or a movie of one run's result."""
+    if args.by is not None:
+        raise ValueError("--by colours the runs of --kind sweep")
+    ds = readers.open_result(args.result, PROGRAM, want=readers.RESULT)
+    written = []
+    if args.movie is not None:
+        path = movie(ds, args.movie, kind=args.kind, fps=args.fps, colour=args.colour,
+                     dpi=args.dpi or 100, slice_z=args.slice_z, slice_y=args.slice_y)
+        note = "" if path.suffix == args.movie.suffix else (
+            " (no ffmpeg: a GIF instead of an MP4; install imageio-ffmpeg for MP4)")
+        written.append(f"{path}{note}")
+    if args.output is not None or args.movie is None:
+        kind = args.kind
+        if kind is None and args.series is not None:
+            kind = "series"
+        if kind is None and args.times is not None:
+            kind = "panels" if _dimensions(ds) == 2 else "particles3d"
+        if args.series is not None and kind != "series":
+            raise ValueError(f"--series names the series of --kind series or sweep, not "
+                             f"{kind}")
+        if kind is None:
+            fig = default_figure(ds, colour=args.colour)
+        else:
+            fig = figure(ds, kind, times=args.times, colour=args.colour,
+                         slice_z=args.slice_z, slice_y=args.slice_y, series=args.series)
+        out = args.output or args.result.with_name(f"{kind or 'figure'}.png")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(out, dpi=args.dpi or 150)
+        written.append(str(out))
+    return written
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """``biofilm-ib-plot RESULT.nc [-o OUT.png] [--kind KIND] [--times T ...] [--colour C]
-    [--slice-z Z] [--slice-y Y] [--movie OUT.mp4|OUT.gif] [--fps N] [--dpi N]``."""
+    """``biofilm-ib-plot RESULT.nc [-o OUT.png] [--kind KIND] [--series NAME ...] [--times T
+    ...] [--colour C] [--slice-z Z] [--slice-y Y] [--movie OUT.mp4|OUT.gif] [--fps N] [--dpi
+    N]``, or ``biofilm-ib-plot SWEEP.nc --kind sweep [--series NAME] [--by KEY] [-o OUT.png]``.
+    A wrong file or request is one line ``biofilm-ib-plot: ...`` and exit status 2."""
     matplotlib.use("Agg")
     args = _parser().parse_args(argv)
     try:
-        if not args.result.is_file():
-            raise ValueError(f"{args.result}: no such file")
-        try:
-            with xr.open_dataset(args.result) as opened:
-                ds = opened.load()
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"{args.result}: not a readable result file ({exc})") from exc
-        written = []
-        if args.movie is not None:
-            path = movie(ds, args.movie, kind=args.kind, fps=args.fps, colour=args.colour,
-                         dpi=args.dpi or 100, slice_z=args.slice_z, slice_y=args.slice_y)
-            note = "" if path.suffix == args.movie.suffix else (
-                " (no ffmpeg: a GIF instead of an MP4; install imageio-ffmpeg for MP4)")
-            written.append(f"{path}{note}")
-        if args.output is not None or args.movie is None:
-            kind = args.kind
-            if kind is None and args.times is not None:
-                kind = "panels" if _dimensions(ds) == 2 else "particles3d"
-            if kind is None:
-                fig = default_figure(ds, colour=args.colour)
-            else:
-                fig = figure(ds, kind, times=args.times, colour=args.colour,
-                             slice_z=args.slice_z, slice_y=args.slice_y)
-            out = args.output or args.result.with_name(f"{kind or 'figure'}.png")
-            out.parent.mkdir(parents=True, exist_ok=True)
-            fig.savefig(out, dpi=args.dpi or 150)
-            written.append(str(out))
+        written = _sweep_main(args) if args.kind == "sweep" else _result_main(args)
     except ValueError as exc:
         print(f"{PROGRAM}: {exc}", file=sys.stderr)
         return 2

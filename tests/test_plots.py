@@ -188,10 +188,70 @@ def test_series_one_axes_each_with_units(runs):
                                        {"units": "m"}))
     fig = plots.figure(ds, "series")
     labels = [ax.get_ylabel() for ax in fig.axes]
-    assert labels == ["broken links", "detached fraction", "elastic energy (J m-1)",
+    assert labels == ["broken links", "detached fraction", "elastic energy (J/m)",
                       "tip displacement x (µm)"]  # lengths in um, as in the panels
     assert fig.axes[-1].get_xlabel() == "time (s)"
     np.testing.assert_allclose(fig.axes[-1].lines[0].get_ydata(), ds.tip_displacement_x * 1e6)
+
+
+def _axis(fig, label):
+    found = [ax for ax in fig.axes if ax.get_ylabel() == label]
+    assert len(found) == 1, [ax.get_ylabel() for ax in fig.axes]
+    return found[0]
+
+
+def test_counts_are_on_integer_axes_from_zero_and_fractions_from_zero(runs):
+    """No breakage event and nothing detached in this run: the zeros are drawn on 0..1 with
+    whole ticks, never on a -0.04..0.04 axis of negative counts."""
+    _, ds = runs["2d"]
+    assert not ds.broken_links.values.any() and not ds.detached_fraction.values.any()
+    fig = plots.figure(ds, "series", series=["broken_links", "detached_fraction",
+                                             "elastic_energy", "intact_links", "fragments"])
+    fig.draw_without_rendering()
+    for label in ("broken links", "intact links", "fragments"):
+        ax = _axis(fig, label)
+        low, high = ax.get_ylim()
+        ticks = [t for t in ax.get_yticks() if low <= t <= high]
+        assert low == 0 and high >= 1
+        assert ticks and all(float(t).is_integer() for t in ticks), (label, ticks)
+    fraction = _axis(fig, "detached fraction")
+    assert fraction.get_ylim() == (0.0, 1.0)
+    assert _axis(fig, "elastic energy (J/m)").get_ylim()[0] == 0
+
+
+def test_series_that_cannot_change_are_left_out(runs):
+    _, ds = runs["2d"]
+    plugins = ds.attrs["plugins"]
+    assert "breakage=strain" in plugins
+    no_breakage = ds.assign_attrs(plugins=plugins.replace("breakage=strain", "breakage=none"))
+    labels = [ax.get_ylabel() for ax in plots.figure(no_breakage, "series").axes]
+    assert labels == ["detached fraction", "elastic energy (J/m)"]
+    nothing_attached = ds.assign_attrs(initially_attached_particles=0)
+    labels = [ax.get_ylabel() for ax in plots.figure(nothing_attached, "series").axes]
+    assert labels == ["broken links", "elastic energy (J/m)"]
+    # what is asked for by name is drawn
+    asked = plots.figure(no_breakage, "series", series=["broken_links"])
+    assert [ax.get_ylabel() for ax in asked.axes] == ["broken links"]
+    # a run without snapshots falls back to the series figure, with the same rule
+    fallback = plots.default_figure(no_breakage.drop_dims("snapshot_time"))
+    assert "broken links" not in [ax.get_ylabel() for ax in fallback.axes]
+    # without bodies there are no links to break
+    _, couette = runs["couette"]
+    labels = [ax.get_ylabel() for ax in plots.figure(couette, "series").axes]
+    assert labels == ["elastic energy (J/m)"]
+    bare = no_breakage[["broken_links"]].assign_attrs(no_breakage.attrs)
+    with pytest.raises(ValueError) as error:
+        plots.figure(bare, "series")
+    assert "that can change in it (breakage=none)" in str(error.value)
+    assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("units, shown", [
+    ("J m-1", "J/m"), ("N m-3", "N/m³"), ("s-1", "1/s"), ("m2 s-1", "m²/s"),
+    ("kg m-1 s-2", "kg/(m s²)"), ("Pa", "Pa"), ("J", "J"), ("degrees C", "degrees C"),
+])
+def test_units_are_written_plainly(units, shown):
+    assert plots._plain_units(units) == shown
 
 
 def test_default_figures(runs):
@@ -232,6 +292,157 @@ def test_bad_requests_are_one_line_value_errors(runs, which, kwargs, text):
     with pytest.raises(ValueError) as error:
         plots.figure(ds, **kwargs)
     assert text in str(error.value) and "\n" not in str(error.value)
+
+
+# --- a collected sweep -------------------------------------------------------------------------
+SWEPT_G = [0.1, 0.1, 0.3, 0.3, 1.0]
+SWEPT_FACTOR = [1.1, 1.2, 1.1, 1.2, 1.1]
+SWEEP_STATUS = ["complete", "failed", "complete", "complete", "missing"]
+#: each run's own sample times: different steps and ends (the failed run stopped early, the
+#: missing one has none)
+SWEEP_TIMES = [np.linspace(0.0, 0.3, 31), np.linspace(0.0, 0.12, 9),
+               np.linspace(0.0, 0.3, 17), np.linspace(0.0, 0.29, 12), np.zeros(0)]
+
+
+def _broken(i, t):
+    return np.floor(100.0 * (i + 1) * t)
+
+
+def _sweep_coords(time):
+    return {"run": ("run", np.arange(5)), "spring.G": ("run", np.array(SWEPT_G)),
+            "breakage.factor": ("run", np.array(SWEPT_FACTOR)),
+            "status": ("run", np.array(SWEEP_STATUS, dtype=object)),
+            "job_dir": ("run", np.array([f"S/{i}" for i in range(5)], dtype=object)),
+            "time": time}
+
+
+SWEEP_ATTRS = {"biofilm_ib_file": "sweep", "title": "biofilm-ib sweep S", "sweep_dir": "S",
+               "swept": "spring.G breakage.factor", "runs": 5}
+BROKEN = {"units": "1", "long_name": "number of links broken so far"}
+
+
+def _ragged_sweep():
+    """The collector's default layout: time(run, sample), NaN after a run's last sample."""
+    n = max(t.size for t in SWEEP_TIMES)
+    time, broken = np.full((5, n), np.nan), np.full((5, n), np.nan)
+    for i, t in enumerate(SWEEP_TIMES):
+        time[i, :t.size], broken[i, :t.size] = t, _broken(i, t)
+    return xr.Dataset({"broken_links": (("run", "sample"), broken, BROKEN)},
+                      coords=_sweep_coords((("run", "sample"), time, {"units": "s"})),
+                      attrs=SWEEP_ATTRS)
+
+
+def _interpolated_sweep():
+    """collect(..., times=...): one time axis, NaN outside each run's own time range."""
+    times = np.linspace(0.0, 0.3, 61)
+    broken = np.full((5, times.size), np.nan)
+    for i, t in enumerate(SWEEP_TIMES):
+        if t.size:
+            inside = (times >= t[0]) & (times <= t[-1])
+            broken[i, inside] = np.interp(times[inside], t, _broken(i, t))
+    return xr.Dataset({"broken_links": (("run", "time"), broken, BROKEN)},
+                      coords=_sweep_coords(("time", times, {"units": "s"})),
+                      attrs=SWEEP_ATTRS)
+
+
+def _old_sweep():
+    """The layout before: the union of the runs' times, NaN holes where a run has no sample,
+    and no biofilm_ib_file attribute."""
+    union = np.unique(np.concatenate(SWEEP_TIMES))
+    broken = np.full((5, union.size), np.nan)
+    for i, t in enumerate(SWEEP_TIMES):
+        broken[i, np.searchsorted(union, t)] = _broken(i, t)
+    attrs = {k: v for k, v in SWEEP_ATTRS.items() if k != "biofilm_ib_file"}
+    return xr.Dataset({"broken_links": (("run", "time"), broken, BROKEN)},
+                      coords=_sweep_coords(("time", union, {"units": "s"})), attrs=attrs)
+
+
+def _expected_curve(ds, i):
+    """Run i's finite (time, value) pairs, read from the dataset itself."""
+    time = ds.time.values[i] if ds.time.ndim == 2 else ds.time.values
+    values = ds.broken_links.values[i]
+    keep = np.isfinite(time) & np.isfinite(values)
+    return time[keep], values[keep]
+
+
+@pytest.mark.parametrize("make", [_ragged_sweep, _interpolated_sweep, _old_sweep])
+def test_a_sweep_figure_draws_every_run_whole(make):
+    ds = make()
+    fig = plots.sweep_figure(ds)
+    (ax,) = fig.axes
+    for i in range(4):  # the missing run has no data
+        (line,) = _gid(ax, f"run {i}")
+        t, v = _expected_curve(ds, i)
+        x = np.asarray(line.get_xdata())
+        assert x.min() == t[0] and x.max() == t[-1]  # the run's whole time range
+        assert x.min() == SWEEP_TIMES[i][0] and x.max() == SWEEP_TIMES[i][-1]
+        assert len(x) == len(t) == np.isfinite(ds.broken_links.values[i]).sum()
+        np.testing.assert_array_equal(line.get_ydata(), v)
+        assert (line.get_linestyle() == "--") == (SWEEP_STATUS[i] != "complete")
+    assert not _gid(ax, "run 4")
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["spring.G = 0.1, breakage.factor = 1.1",
+                      "spring.G = 0.1, breakage.factor = 1.2 (failed)",
+                      "spring.G = 0.3, breakage.factor = 1.1",
+                      "spring.G = 0.3, breakage.factor = 1.2"]
+    assert ax.get_title(loc="left") == ("no data: run 4 (spring.G = 1, breakage.factor = 1.1, "
+                                        "missing)")
+    assert ax.get_xlabel() == "time (s)" and ax.get_ylabel() == "broken links"
+    assert ax.get_ylim()[0] == 0
+
+
+def test_a_sweep_is_coloured_by_the_swept_setting_and_styled_by_the_second():
+    ds = _ragged_sweep()
+    ax = plots.sweep_figure(ds).axes[0]
+    lines = {i: _one(ax, f"run {i}") for i in range(4)}
+    # the same G, the same colour (the failed run's greyed); another G, another colour
+    assert lines[0].get_color() != lines[2].get_color()
+    np.testing.assert_allclose(to_rgba(lines[2].get_color()), to_rgba(lines[3].get_color()))
+    assert lines[2].get_linestyle() != lines[3].get_linestyle()  # factor 1.1 and 1.2
+    by = plots.sweep_figure(ds, by="breakage.factor").axes[0]
+    labels = [t.get_text() for t in by.get_legend().get_texts()]
+    assert labels[0] == "breakage.factor = 1.1, spring.G = 0.1"
+    words = ds.assign_coords({"spring.G": ("run", ["soft", "soft", "stiff", "stiff", "x"])})
+    strings = plots.sweep_figure(words).axes[0]
+    assert "spring.G = stiff, breakage.factor = 1.1" in [
+        t.get_text() for t in strings.get_legend().get_texts()]
+    with pytest.raises(ValueError, match="by='seed': not a setting along run; swept: "
+                                         "spring.G, breakage.factor"):
+        plots.sweep_figure(ds, by="seed")
+    with pytest.raises(ValueError, match="series fragments not in this sweep; available: "
+                                         "broken_links"):
+        plots.sweep_figure(ds, series="fragments")
+
+
+def test_sweeps_and_results_are_not_taken_for_each_other(runs):
+    with pytest.raises(ValueError, match="this is a collected sweep: draw it with "
+                                         "plots.sweep_figure"):
+        plots.figure(_ragged_sweep(), "series")
+    with pytest.raises(ValueError, match="this is a collected sweep"):
+        plots.default_figure(_ragged_sweep())
+    with pytest.raises(ValueError, match="this is a single-run result"):
+        plots.sweep_figure(runs["2d"][1])
+
+
+def test_cli_draws_a_sweep_file_and_says_which_file_is_which(runs, tmp_path, capsys):
+    sweep = tmp_path / "sweep.nc"
+    _ragged_sweep().to_netcdf(sweep)
+    assert plots.main([str(sweep), "--kind", "sweep", "--dpi", "50"]) == 0
+    assert capsys.readouterr().out == f"wrote {tmp_path / 'sweep.png'}\n"
+    assert (tmp_path / "sweep.png").read_bytes()[:8] == PNG
+    folder, _ = runs["2d"]
+    result = folder / "result.nc"
+    for args, text in (
+            ([str(sweep)], f"{sweep}: this is a collected sweep: draw it with --kind sweep"),
+            ([str(sweep), "--kind", "series"],
+             f"{sweep}: this is a collected sweep: draw it with --kind sweep"),
+            ([str(result), "--kind", "sweep"], f"{result}: this is a single-run result, not a "
+                                               "collected sweep"),
+            ([str(sweep), "--kind", "sweep", "--series", "tip_x"], "series tip_x not in this "
+                                                                   "sweep")):
+        assert plots.main(args) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith(f"biofilm-ib-plot: {text}"), err
 
 
 # --- movies and the console script -------------------------------------------------------------
