@@ -1,5 +1,8 @@
 """ParaView / VisIt files of a run: ``biofilm-ib-export RESULT.nc DIR``.
 
+The command opens the file through ``framework.readers``: a file that is not a run's result (a
+collected sweep, another netCDF file, not netCDF at all) is one line and exit status 2.
+
 ``export(ds, folder)`` writes, for every snapshot ``NNNN`` of a result (``docs/results.md``),
 through meshio (the optional extra ``export``: ``pip install -e ".[export]"``):
 
@@ -10,22 +13,28 @@ through meshio (the optional extra ``export``: ``pip install -e ".[export]"``):
     data: ``body`` (index into the ``particle_body`` names; an anchor takes the body of the
     particles linked to it, -1 if none), ``attached`` (1 if the particle has a path of intact
     links to the floor; anchors 1), ``displacement`` (m, from ``initial_position``, along the
-    true unwrapped path, so it may exceed the box; anchors 0), ``is_anchor``, ``ghost`` (1 for a
-    ghost point) and ``point_index`` (the particle, or ``n_particles + a`` for anchor ``a``, that
-    the point shows: its own index for a real point).
+    true unwrapped path, so it may exceed the box; anchors 0; a 3-vector in ParaView's axes,
+    below), ``is_anchor``, ``ghost`` (1 for a ghost point) and ``point_index`` (the particle,
+    or ``n_particles + a`` for anchor ``a``, that the point shows: its own index for a real
+    point).
 ``flow_NNNN.vtu``
     The grid's cells (quads in 2D, hexahedra in 3D), in the layout of the result's arrays
     (``[z, x]`` or ``[z, y, x]`` flattened, x fastest), with cell data ``velocity`` (m/s,
-    cell-centred, a 3-vector: ``(u, 0, w)`` in 2D), ``speed`` (m/s) and, when the run stored the
-    force (``observers.snapshots.force=true``), ``force_density`` (N/m^3, 3-vector) and
-    ``force_density_magnitude``.
+    cell-centred, a 3-vector: ``(u, w, 0)`` in 2D, below), ``speed`` (m/s) and, when the run
+    stored the force (``observers.snapshots.force=true``), ``force_density`` (N/m^3, 3-vector)
+    and ``force_density_magnitude``.
 ``NAME.pvd``
     The ParaView collection: one ``DataSet`` per file, ``timestep`` the snapshot time (s),
     ``part`` 0 for the particles and 1 for the flow (``name`` says which).  Open it in ParaView
     (or VisIt) and play.
 
-Geometry: SI units (m, s).  Points are 3D; a 2D result (coordinates ``(x, z)``) is drawn in the
-x-z plane at y = 0, so that ParaView's x and z are the run's.
+Geometry: SI units (m, s).  Points are 3D.  A 3D result keeps its axes: ParaView's x, y, z are
+the run's x, y, z.  A 2D result (coordinates ``(x, z)``) lies in ParaView's x-y plane, so that it
+opens face-on in ParaView's default view (which looks down the z axis): a point ``(x, z)`` is
+written as ``(x, z, 0)`` and a vector ``(u, w)`` (velocity, force density, displacement) as
+``(u, w, 0)`` — ParaView x = x (streamwise), ParaView y = z (wall-normal).  The files say so:
+an XML comment in the ``.pvd`` and in every 2D ``.vtu`` (``AXES_2D``; meshio writes no field
+data to ``.vtu`` files).
 
 The periodic seam: the result stores positions unwrapped (a body crossing x = Lx keeps going)
 while anchors sit in the box, and a body may straddle the seam from the start (a layer spanning
@@ -47,11 +56,16 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from framework import readers
 from framework.grid import Grid, result_grid, wrap
 
 PROGRAM = "biofilm-ib-export"
 INSTALL = 'pip install -e ".[export]" (or pip install "biofilm-ib[export]")'
 PARTICLES_PART, FLOW_PART = 0, 1
+#: how ParaView's axes are the result's, written as a comment into the files
+AXES_2D = ("2D result (x, z) in ParaView's x-y plane: ParaView x = x (streamwise), ParaView "
+           "y = z (wall-normal), ParaView z = 0; vectors (u, w) as (u, w, 0); SI units")
+AXES_3D = "3D result: ParaView x, y, z = x, y, z (z wall-normal); SI units"
 
 
 class ExportError(ValueError):
@@ -68,11 +82,27 @@ def _meshio():
 
 
 def _to3(points: np.ndarray) -> np.ndarray:
-    """(n, 2) points (x, z) to (n, 3) (x, 0, z); 3D points unchanged."""
+    """(n, 2) points or vectors (x, z) to (n, 3) (x, z, 0): a 2D result in ParaView's x-y
+    plane, face-on in its default view (module docstring); 3D ones unchanged."""
     points = np.asarray(points, dtype=np.float64)
     if points.shape[1] == 3:
         return points
-    return np.column_stack([points[:, 0], np.zeros(len(points)), points[:, 1]])
+    return np.column_stack([points, np.zeros(len(points))])
+
+
+def _axes_note(dim: int) -> str:
+    """The XML comment that says how ParaView's axes are the result's."""
+    return AXES_2D if dim == 2 else AXES_3D
+
+
+def _write_vtu(meshio, path: Path, mesh, dim: int, options: dict) -> None:
+    """``mesh`` to ``path`` through meshio; a 2D file gets the comment ``AXES_2D`` (before its
+    grid element), since meshio writes no field data into ``.vtu`` files."""
+    meshio.write(path, mesh, **options)
+    if dim == 2:
+        text = path.read_text(encoding="utf-8")
+        at = text.index("<UnstructuredGrid")
+        path.write_text(f"{text[:at]}<!-- {AXES_2D} -->{text[at:]}", encoding="utf-8")
 
 
 # --- the flow --------------------------------------------------------------------------------
@@ -86,7 +116,7 @@ def _flow_mesh(grid: Grid) -> tuple[np.ndarray, tuple[str, np.ndarray]]:
     coords = [g.ravel() for g in reversed(grids)]  # x, (y,) z
     if grid.dim == 2:
         nx, _ = counts
-        points = np.column_stack([coords[0], np.zeros(coords[0].size), coords[1]])
+        points = np.column_stack([coords[0], coords[1], np.zeros(coords[0].size)])
         base = (np.arange(counts[1] - 1)[:, None] * nx + np.arange(nx - 1)[None, :]).ravel()
         offsets = np.array([0, 1, nx + 1, nx])
         return points, ("quad", base[:, None] + offsets[None, :])
@@ -110,10 +140,11 @@ def _vectors(ds: xr.Dataset, prefix: str, names: tuple[str, ...]) -> list[np.nda
 
 
 def _cells3(components: list[np.ndarray], s: int) -> np.ndarray:
-    """Snapshot ``s`` of the components as 3-vectors per cell, (n_cells, 3): (u, 0, w) in 2D."""
+    """Snapshot ``s`` of the components as 3-vectors per cell, (n_cells, 3): (u, w, 0) in 2D,
+    in ParaView's axes (module docstring)."""
     parts = [c[s] for c in components]
     if len(parts) == 2:
-        parts.insert(1, np.zeros_like(parts[0]))
+        parts.append(np.zeros_like(parts[0]))
     return np.column_stack(parts)
 
 
@@ -178,8 +209,10 @@ def _particles_mesh(net: _Network, position: np.ndarray, intact: np.ndarray,
 
 
 # --- the collection --------------------------------------------------------------------------
-def _pvd(path: Path, entries: list[tuple[float, int, str, str]]) -> None:
-    lines = ['<?xml version="1.0"?>',
+def _pvd(path: Path, entries: list[tuple[float, int, str, str]], dim: int) -> None:
+    """The ParaView collection of the files ``entries`` (time, part, name, file), with the
+    comment on the axes."""
+    lines = ['<?xml version="1.0"?>', f"<!-- {_axes_note(dim)} -->",
              '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
              "  <Collection>"]
     lines += [f'    <DataSet timestep="{t!r}" group="" part="{part}" name="{name}" '
@@ -198,10 +231,15 @@ def export(ds: xr.Dataset, folder: str | Path, name: str = "run", compress: bool
     zlib-compressed arrays, about a quarter of the size (the compression is most of the time:
     about 0.3 s per snapshot of a 64 x 32 x 32 grid with 7000 particles, under 0.1 s without).
     Files of an earlier export into ``folder`` that this one does not rewrite stay, unlisted.
-    Raises ``ExportError`` when it has no snapshots, ``ModuleNotFoundError`` without meshio.
+    Raises ``ExportError`` when it has no snapshots or is a collected sweep,
+    ``ModuleNotFoundError`` without meshio.
     """
     meshio = _meshio()
+    if readers.kind_of(ds) == readers.SWEEP:
+        raise ExportError(readers.ADVICE[PROGRAM][readers.SWEEP])
     if "snapshot_time" not in ds.coords or ds.sizes.get("snapshot_time", 0) == 0:
+        if readers.kind_of(ds) != readers.RESULT:
+            raise ExportError("the dataset has no snapshots (no snapshot_time)")
         raise ExportError("the result has no snapshots (run it with observers.snapshots."
                           "interval > 0 or observers.snapshots.final=true)")
     try:
@@ -231,8 +269,8 @@ def export(ds: xr.Dataset, folder: str | Path, name: str = "run", compress: bool
             points, cells, point_data = _particles_mesh(
                 net, np.asarray(positions[s], dtype=np.float64), intact[s], attached[s], grid)
             file = f"particles_{s:0{width}d}.vtu"
-            meshio.write(folder / file, meshio.Mesh(points, cells, point_data=point_data),
-                         **options)
+            _write_vtu(meshio, folder / file, meshio.Mesh(points, cells, point_data=point_data),
+                       grid.dim, options)
             entries.append((t, PARTICLES_PART, "particles", file))
         cell_data = {}
         for key, vectors in fields.items():
@@ -242,11 +280,11 @@ def export(ds: xr.Dataset, folder: str | Path, name: str = "run", compress: bool
                 cell_data["speed" if key == "velocity" else f"{key}_magnitude"] = [
                     np.sqrt(np.einsum("ij,ij->i", value, value))]
         file = f"flow_{s:0{width}d}.vtu"
-        meshio.write(folder / file, meshio.Mesh(flow_points, [flow_cells], cell_data=cell_data),
-                     **options)
+        _write_vtu(meshio, folder / file, meshio.Mesh(flow_points, [flow_cells],
+                                                      cell_data=cell_data), grid.dim, options)
         entries.append((t, FLOW_PART, "flow", file))
     pvd = folder / f"{name}.pvd"
-    _pvd(pvd, entries)
+    _pvd(pvd, entries, grid.dim)
     return pvd
 
 
@@ -266,16 +304,9 @@ def main(argv: list[str] | None = None) -> None:
     path = Path(args.result)
     try:
         _meshio()
-        if not path.is_file():
-            raise ExportError(f"{path}: no such file")
-        try:
-            with xr.open_dataset(path) as src:
-                ds = src.load()
-        except (OSError, ValueError, RuntimeError) as exc:
-            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0].split(". ")[0]
-            raise ExportError(f"{path}: not a readable netCDF result ({first})") from exc
+        ds = readers.open_result(path, PROGRAM, want=readers.RESULT)
         pvd = export(ds, args.folder, name=path.stem, compress=not args.no_compress)
-    except (ImportError, ExportError) as exc:
+    except (ImportError, ExportError, readers.ReaderError) as exc:
         print(f"{PROGRAM}: {exc}", file=sys.stderr)
         sys.exit(2)
     n_particles = ds.sizes.get("particle", 0) if "position" in ds else 0

@@ -73,9 +73,10 @@ def _period(ds):
 
 
 def _as3(p):
-    """(x, z) -> (x, 0, z): a 2D result in the x-z plane."""
+    """(x, z) -> (x, z, 0): a 2D result in ParaView's x-y plane (face-on in its default view),
+    the wall-normal z as ParaView's y; 3D unchanged."""
     p = np.asarray(p, dtype=float)
-    return p if p.shape[-1] == 3 else np.stack([p[..., 0], 0 * p[..., 0], p[..., 1]], axis=-1)
+    return p if p.shape[-1] == 3 else np.stack([p[..., 0], p[..., 1], 0 * p[..., 0]], axis=-1)
 
 
 def _particles(folder, s):
@@ -106,6 +107,38 @@ def test_the_points_are_the_snapshot_positions_then_the_anchors(runs, case):
         assert (mesh.points[:n_real] <= _as3(lengths) + 1e-12 * lengths.max()).all()
         # one vertex per particle and anchor: lone particles show too
         np.testing.assert_array_equal(mesh.cells_dict["vertex"].ravel(), np.arange(n_real))
+
+
+def test_a_2d_result_opens_face_on_in_paraview(runs):
+    """ParaView looks down its z axis: a 2D result's points are (x, z, 0), the wall-normal z
+    as ParaView's y, and its vectors (u, w, 0); the files say so."""
+    _, ds, folder = runs["layer2d"]
+    n = ds.sizes["particle"]
+    lengths, _ = _period(ds)
+    for s in range(ds.sizes["snapshot_time"]):
+        mesh = _particles(folder, s)
+        np.testing.assert_array_equal(mesh.points[:, 2], 0.0)
+        position = ds["position"].isel(snapshot_time=s).values
+        np.testing.assert_allclose(mesh.points[:n, 1], position[:, 1], rtol=0,
+                                   atol=1e-12 * lengths.max())  # ParaView y = the result's z
+        np.testing.assert_allclose(mesh.points[:n, 0], np.mod(position[:, 0], lengths[0]),
+                                   rtol=0, atol=1e-12 * lengths.max())
+        np.testing.assert_array_equal(mesh.point_data["displacement"][:, 2], 0.0)
+        flow = meshio.read(folder / f"flow_{s:04d}.vtu")
+        np.testing.assert_array_equal(flow.points[:, 2], 0.0)
+        assert flow.points[:, 1].max() == pytest.approx(lengths[1])  # the channel's height
+        (velocity,) = flow.cell_data["velocity"]
+        np.testing.assert_array_equal(velocity[:, 1], ds["velocity_z"][s].values.ravel())
+        np.testing.assert_array_equal(velocity[:, 2], 0.0)
+    note = "ParaView x = x (streamwise), ParaView y = z (wall-normal)"
+    assert note in (folder / "result.pvd").read_text()
+    assert note in (folder / "flow_0000.vtu").read_text()
+    assert note in (folder / "particles_0000.vtu").read_text()
+    _, ds3, folder3 = runs["floc3d"]
+    assert "ParaView x, y, z = x, y, z" in (folder3 / "result.pvd").read_text()
+    mesh3 = _particles(folder3, 0)  # 3D as it is
+    np.testing.assert_allclose(mesh3.points[: ds3.sizes["particle"], 2],
+                               ds3["position"].isel(snapshot_time=0).values[:, 2], rtol=1e-12)
 
 
 @pytest.mark.parametrize("case", WITH_BODIES)
@@ -206,6 +239,9 @@ def test_the_flow_cells_carry_the_cell_centred_fields(runs, case):
         np.testing.assert_allclose(edges, h, rtol=1e-9)
         np.testing.assert_allclose(np.linalg.norm(face[:, 2] - face[:, 0], axis=1),
                                    np.sqrt(2) * h, rtol=1e-9)
+        if kind == "quad":  # in ParaView's x-y plane, facing its default camera (on +z)
+            normal = np.cross(face[:, 1] - face[:, 0], face[:, 3] - face[:, 0])
+            assert (normal[:, 2] > 0).all() and (normal[:, :2] == 0).all()
         if kind == "hexahedron":
             np.testing.assert_allclose(corners[:, 4:] - face, np.broadcast_to(
                 [0.0, 0.0, h], face.shape), rtol=0, atol=1e-9 * h)
@@ -300,11 +336,35 @@ def test_a_result_without_snapshots_or_no_netcdf_is_one_line_and_exit_2(runs, tm
     ds.drop_dims("snapshot_time").to_netcdf(bare)
     junk = tmp_path / "junk.nc"
     junk.write_text("not a netCDF file\n")
-    for path, text in ((bare, "no snapshots"), (junk, "not a readable netCDF result")):
+    for path, text in ((bare, "no snapshots"), (junk, f"{junk}: not a netCDF file")):
         with pytest.raises(SystemExit) as stop:
             main([str(path), str(tmp_path / "out")])
         assert stop.value.code == 2
         assert text in _one_error_line(capsys.readouterr().err)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_or_another_file_is_one_line_with_advice_that_applies(runs, tmp_path, capsys):
+    _, ds, _ = runs["couette"]
+    sweep = tmp_path / "sweep.nc"
+    xr.Dataset({"broken_links": (("run", "time"), np.zeros((2, 3)))},
+               coords={"run": [0, 1], "time": [0.0, 0.1, 0.2]},
+               attrs={"biofilm_ib_file": "sweep", "swept": "spring.G", "sweep_dir": "S",
+                      "runs": 2}).to_netcdf(sweep)
+    other = tmp_path / "other.nc"
+    ds.drop_attrs().to_netcdf(other)  # a netCDF file, but not this project's result
+    for path, text in (
+            (sweep, f"{sweep}: this is a collected sweep; export one run's own result.nc (its "
+                    "job folder is in the sweep's job_dir)"),
+            (other, f"{other}: not a biofilm-ib result: has none of the attributes "
+                    "biofilm_ib_file, package_version/config that a biofilm-ib result "
+                    "carries")):
+        with pytest.raises(SystemExit) as stop:
+            main([str(path), str(tmp_path / "out")])
+        assert stop.value.code == 2
+        line = _one_error_line(capsys.readouterr().err)
+        assert line == f"biofilm-ib-export: {text}"
+        assert "snapshots" not in line  # no advice that does not apply
     assert not (tmp_path / "out").exists()
 
 
