@@ -19,8 +19,8 @@ drawn to disk.  The kinds:
     the time series: broken links, detached fraction, elastic energy and every ``tip_*`` series,
     less those that cannot change in the run (broken links under ``breakage=none``, the
     detached fraction when nothing was attached).  Counts (broken links, fragments) are on an
-    integer axis from 0, fractions from 0; units are written plainly (``J/m``, ``µm``,
-    ``mm/s``).
+    integer axis from 0, fractions and energies from 0; units are written plainly (``J/m``,
+    ``µm``, ``mm/s``).
 
 ``sweep_figure(ds, series, by)`` draws a collected sweep (``framework.collect``): one line per
 run over its own whole time range, coloured by the first swept setting (``by`` picks another)
@@ -614,7 +614,8 @@ def _series(fig: Figure | SubFigure, ds: xr.Dataset, names: list[str]) -> None:
         var = ds[name]
         scale, units = _readable(var.attrs.get("units"))
         values = scale * np.asarray(var.values, dtype=float)
-        line, = ax.plot(t, values, color=SERIES_COLOUR, linewidth=1.2)
+        # above the spines and unclipped: a series at 0 on an axis from 0 stays visible
+        line, = ax.plot(t, values, color=SERIES_COLOUR, linewidth=1.2, zorder=3, clip_on=False)
         line.set_gid(name)
         ax.set_ylabel(_series_label(name, units))
         _value_axis(ax, name, var.attrs.get("units"), values)
@@ -806,7 +807,7 @@ def sweep_figure(ds: xr.Dataset, series: str = "broken_links", by: str | None = 
             label += f" ({status[i]})"
             not_complete = True
         line, = ax.plot(t, scale * v, color=tuple(colour), linestyle=style, linewidth=1.3,
-                        label=label if per_run else "_nolegend_")
+                        label=label if per_run else "_nolegend_", zorder=3, clip_on=False)
         line.set_gid(f"run {runs[i]}")
         drawn.append(scale * v)
     if not drawn:
