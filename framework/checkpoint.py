@@ -15,6 +15,7 @@ the positions and are rebuilt identically.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -25,7 +26,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
-from framework.errors import ConfigError
+from framework.errors import ConfigError, OutputError
+from framework.files import free_space, size_text
 from framework.state import decode, encode
 
 if TYPE_CHECKING:
@@ -69,9 +71,18 @@ def write(path: str | os.PathLike, tree: dict) -> Path:
         if path.exists():
             os.replace(path, path.with_name(PREVIOUS_NAME))
         os.replace(tmp, path)
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        kept = [p for p in (path, path.with_name(PREVIOUS_NAME)) if p.exists()]
+        left = f"; the last checkpoint is {kept[0]}" if kept else "; no earlier checkpoint"
+        size = size_text(sum(a.nbytes for a in arrays.values()))
+        raise OutputError(f"could not write the checkpoint {path}: {reason} (it needs about "
+                          f"{size}{free_space(path.parent)}){left}", path=path,
+                          reason=reason) from None
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        with contextlib.suppress(OSError):
+            if tmp.exists():
+                tmp.unlink()
     return path
 
 

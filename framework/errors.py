@@ -8,6 +8,25 @@ class ConfigError(ValueError):
 class SimulationUnstable(RuntimeError):
     """The run blew up (non-finite values or a CFL number above one)."""
 
+    #: the step (s) to retry with, when the guard could tell one
+    suggested_dt: float | None = None
+    #: the guard's diagnosis: ``stiff``, ``cfl`` or ``domain``
+    cause: str | None = None
+    #: the checkpoint the run's last good state was written to, if any (``checkpoint``)
+    kept_checkpoint: str | None = None
+    #: what happened, without the advice on how to continue a single run that the checkpoint
+    #: observer adds to the message (a sweep job advises otherwise)
+    detail: str | None = None
+
 
 class ConfigWarning(UserWarning):
     """A setting will not be used, or sits in a range where results degrade."""
+
+
+class OutputError(RuntimeError):
+    """A file of the run could not be written (no space left, a read-only or vanished folder);
+    the message names the file, the operating system's reason and what was kept."""
+
+    def __init__(self, message: str, path=None, reason: str = ""):
+        super().__init__(message)
+        self.path, self.reason = path, reason

@@ -13,7 +13,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from framework.files import write_bytes_atomic
 from framework.simulation import Simulation
+
+#: the global attribute ``biofilm_ib_file`` of a run's result (a collected sweep's is "sweep")
+RESULT_KIND = "result"
 
 
 def network_table(sim: Simulation) -> xr.Dataset:
@@ -45,16 +49,34 @@ def network_table(sim: Simulation) -> xr.Dataset:
     return xr.Dataset(data, coords=coords)
 
 
+def time_step_table(sim: Simulation) -> xr.Dataset:
+    """The step the run took: one entry per piece of its schedule (a piece per lid-schedule
+    piece with ``dt: auto``, one piece for a given ``dt``), with the bound that chose it.  Output
+    times are landed on by shortening the step before them; these are the steps between."""
+    ts = sim.time_step
+    bounds = ts.bounds or ("given",) * len(ts.values)
+    return xr.Dataset({
+        "time_step": ("dt_piece", np.asarray(ts.values, dtype=float),
+                      {"units": "s", "long_name": "time step size from time_step_start on"}),
+        "time_step_start": ("dt_piece", np.asarray(ts.starts, dtype=float),
+                            {"units": "s", "long_name": "time from which time_step applies"}),
+        "time_step_bound": ("dt_piece", np.asarray(bounds, dtype=object),
+                            {"long_name": "what chose the time step: given (dt=VALUE), or with "
+                                          "dt: auto the stiffness, advection or resolution "
+                                          "bound"}),
+    })
+
+
 def to_dataset(sim: Simulation, attrs: dict) -> xr.Dataset:
     """Assemble the result dataset of a finished (or interrupted) run."""
     grid = sim.grid
     coords = {axis: (axis, grid.coordinates(d, 0.5), {"units": "m",
                                                        "long_name": f"{axis} of cell centres"})
               for d, axis in enumerate(grid.axis_names)}
-    parts = [xr.Dataset(coords=coords), network_table(sim)]
+    parts = [xr.Dataset(coords=coords), network_table(sim), time_step_table(sim)]
     parts += [observer.contribution(sim) for observer in sim.observers]
     ds = xr.merge(parts, compat="no_conflicts", join="exact", combine_attrs="override")
-    ds.attrs.update({"Conventions": "CF-1.12",
+    ds.attrs.update({"Conventions": "CF-1.12", "biofilm_ib_file": RESULT_KIND,
                      "title": f"biofilm-ib run of scene '{sim.spec.scene}'"})
     for observer in sim.observers:
         ds.attrs.update(observer.attributes(sim))
@@ -62,19 +84,17 @@ def to_dataset(sim: Simulation, attrs: dict) -> xr.Dataset:
     return ds
 
 
-def write_atomic(ds: xr.Dataset, path: str | os.PathLike) -> Path:
-    """Write ``ds`` to ``path`` through a temporary file and an atomic rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        # every array of more than one dimension (the snapshots, the link table) is compressed
-        encoding = {name: {"zlib": True, "complevel": 4, "shuffle": True}
-                    for name, var in ds.variables.items()
-                    if var.ndim >= 2 and var.dtype.kind in "biuf"}
-        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+def encode(ds: xr.Dataset) -> memoryview:
+    """The netCDF-4 bytes of ``ds``; every array of more than one dimension (the snapshots, the
+    link table) compressed."""
+    encoding = {name: {"zlib": True, "complevel": 4, "shuffle": True}
+                for name, var in ds.variables.items()
+                if var.ndim >= 2 and var.dtype.kind in "biuf"}
+    return ds.to_netcdf(engine="netcdf4", encoding=encoding)
+
+
+def write_atomic(ds: xr.Dataset, path: str | os.PathLike, what: str = "result") -> Path:
+    """Write ``ds`` to ``path`` atomically: encoded in memory, then written through a
+    temporary file and a rename, so a reader sees the complete file or none, and a full disk
+    is one ``OutputError`` line (``write_bytes_atomic``), not the netCDF library's."""
+    return write_bytes_atomic(encode(ds), Path(path), what)

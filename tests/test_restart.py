@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -93,16 +94,23 @@ def test_resume_refuses_a_checkpoint_of_another_config(tmp_path, monkeypatch):
 
 
 def test_a_failed_write_leaves_the_previous_file(tmp_path, monkeypatch):
+    """A write that fails half way (the disk fills after part of the file is out) keeps the
+    previous complete file, leaves no partial one, and is one OutputError line."""
+    import errno
+
+    from framework import files
+    from framework.errors import OutputError
+
     path = tmp_path / "result.nc"
     write_atomic(xr.Dataset({"a": ("t", np.arange(3.0))}), path)
 
-    def broken(self, target, *args, **kwargs):
-        Path(target).write_bytes(b"half a file")
-        raise OSError("disk full")
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
-    with pytest.raises(OSError):
+    monkeypatch.setattr(files.os, "fsync", full)
+    with pytest.raises(OutputError, match="No space left on device") as caught:
         write_atomic(xr.Dataset({"a": ("t", np.arange(5.0))}), path)
+    assert "\n" not in str(caught.value) and str(path) in str(caught.value)
     monkeypatch.undo()
     with xr.open_dataset(path) as ds:
         assert ds.a.size == 3

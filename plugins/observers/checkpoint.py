@@ -124,8 +124,10 @@ class Checkpoint(Observer):
                 if step <= sim.state.step - self.keep_every]
         step, tree = (good or self.kept[:1])[-1]
         checkpoint.write(self.path, tree)
-        suggested = getattr(error, "suggested_dt", None)
+        suggested = error.suggested_dt
         retry = f"dt={suggested:.3g}" if suggested else "a smaller dt"
+        error.kept_checkpoint = str(self.path)
+        error.detail = error.detail or error.args[0]
         error.args = (f"{error.args[0]}; the last good state (t = {tree['state'].t:.6g} s, "
                       f"step {step}) is kept in {self.path}: continue from it with the same "
                       f"overrides plus resume=true {retry} hydra.run.dir={self.path.parent}",)

@@ -9,9 +9,12 @@ beside the slices of flow speed and force density (Figure 4).  The same figure i
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from pathlib import Path
 
+from framework.errors import OutputError
+from framework.files import free_space
 from framework.hookspecs import hookimpl
 from framework.observers import Observer, RunContext
 from framework.simulation import Simulation
@@ -24,6 +27,7 @@ log = logging.getLogger(__name__)
 
 class Figure(Observer):
     name = "figure"
+    display_only = True
 
     def __init__(self, run: RunContext):
         self.outdir = run.outdir
@@ -42,7 +46,17 @@ class Figure(Observer):
         except ValueError as exc:  # e.g. no snapshots and no series to draw
             log.warning("figure: not drawn: %s", exc)
             return
-        fig.savefig(Path(self.outdir) / FIGURE_NAME, dpi=DPI)
+        target = Path(self.outdir) / FIGURE_NAME
+        try:
+            fig.savefig(target, dpi=DPI)
+        except OSError as exc:
+            with contextlib.suppress(OSError):  # no half-written picture
+                target.unlink(missing_ok=True)
+            reason = exc.strerror or type(exc).__name__
+            raise OutputError(f"could not write the figure {target}: {reason}"
+                              f"{free_space(target.parent)}; the result {path} is written "
+                              f"(draw it later with biofilm-ib-plot {path})", path=target,
+                              reason=reason) from None
 
 
 @hookimpl
