@@ -29,11 +29,13 @@ from __future__ import annotations
 
 import bisect
 import math
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from framework.errors import ConfigWarning
 from framework.network import link_geometry
 
 if TYPE_CHECKING:
@@ -55,12 +57,15 @@ TIME_TOLERANCE = 1e-9
 @dataclass(frozen=True)
 class TimeStep:
     """The step size over a run: ``values[i]`` from ``starts[i]`` on, with the bound that set
-    it (``reasons[i]``, for the log) and whether ``dt: auto`` chose it."""
+    it (``reasons[i]``, for the log; ``bounds[i]``, its name) and whether ``dt: auto`` chose
+    it."""
 
     starts: tuple[float, ...]
     values: tuple[float, ...]
     reasons: tuple[str, ...]
     auto: bool
+    #: the bound that set each piece: ``stiffness``, ``advection``, ``resolution`` or ``given``
+    bounds: tuple[str, ...] = ()
 
     def at(self, t: float) -> float:
         """The step size (s) for a step starting at ``t`` (asked several times a step)."""
@@ -160,29 +165,61 @@ def advective_bound(speed: float, h: float, nu: float, advection: bool) -> float
     return bound
 
 
-def choose(spec: RunSpec, sim: Simulation) -> TimeStep:
-    """The step sizes of a run: ``spec.dt`` when given, else the smallest bound times
-    ``SAFETY`` on every piece of the lid schedule."""
-    if spec.dt is not None:
-        return TimeStep((0.0,), (float(spec.dt),), ("given",), auto=False)
+def _bounds(spec: RunSpec, sim: Simulation) -> tuple[list[float], list[dict[str, float]]]:
+    """The start of every piece of the lid schedule and the bounds (s) on that piece, before
+    ``SAFETY``: ``stiffness``, ``advection`` and ``resolution``."""
     grid, fluid = spec.grid, spec.fluid
-    bounds = {"stiffness": links_bound(sim), "resolution": spec.duration / MIN_STEPS}
+    shared = {"stiffness": links_bound(sim), "resolution": spec.duration / MIN_STEPS}
     starts = [0.0, *(t for t in spec.lid.times if 0.0 < t < spec.duration)]
-    values, reasons = [], []
+    pieces = []
     for i in range(len(starts)):
         # the flow keeps the fastest ceiling speed so far for a while after a slow-down, and
         # the step that ends on a switch already sees the next speed
         speed = max(abs(spec.lid(t)) for t in starts[: i + 2])
-        piece = dict(bounds)
-        piece["advection"] = advective_bound(speed, grid.h, fluid.nu, fluid.advection)
+        pieces.append({**shared, "advection": advective_bound(speed, grid.h, fluid.nu,
+                                                              fluid.advection)})
+    return starts, pieces
+
+
+def _auto(starts: list[float], pieces: list[dict[str, float]]) -> TimeStep:
+    """The smallest bound times ``SAFETY`` (the resolution bound as it is) on every piece."""
+    values, reasons, bounds = [], [], []
+    for piece in pieces:
         steps = {k: v if k == "resolution" else SAFETY * v for k, v in piece.items()}
         name = min(steps, key=steps.get)
         others = ", ".join(f"{k} {v:.3g} s" for k, v in piece.items()
                            if k != name and math.isfinite(v))
         values.append(steps[name])
+        bounds.append(name)
         chosen = (f"the resolution bound duration / {MIN_STEPS}" if name == "resolution" else
                   f"{SAFETY:g} x the {name} bound {piece[name]:.3g} s")
         reasons.append(chosen + (f"; bounds: {others}" if others else ""))
     keep = [i for i in range(len(starts)) if i == 0 or values[i] != values[i - 1]]
     return TimeStep(tuple(float(starts[i]) for i in keep), tuple(values[i] for i in keep),
-                    tuple(reasons[i] for i in keep), auto=True)
+                    tuple(reasons[i] for i in keep), auto=True,
+                    bounds=tuple(bounds[i] for i in keep))
+
+
+def _check_given(dt: float, starts: list[float], pieces: list[dict[str, float]]) -> None:
+    """A ConfigWarning when a given step exceeds a stability bound computed before the run
+    (the links' or the flow's), by how much, and what ``dt: auto`` would take."""
+    auto = _auto(starts, pieces)
+    for name, why in (("stiffness", "the links' stiffness bound"),
+                      ("advection", "the flow's advective bound")):
+        bound = min(piece[name] for piece in pieces)
+        if dt > bound:
+            warnings.warn(f"dt={dt:g} s is {dt / bound:.3g} x {why} {bound:.3g} s: the run "
+                          f"will likely go unstable; dt: auto would take {auto.smallest:.3g} s "
+                          f"(drop dt= or give dt=auto)", ConfigWarning, stacklevel=2)
+            return
+
+
+def choose(spec: RunSpec, sim: Simulation) -> TimeStep:
+    """The step sizes of a run: ``spec.dt`` when given (with a warning when it exceeds a
+    computed stability bound), else the smallest bound times ``SAFETY`` on every piece of the
+    lid schedule."""
+    starts, pieces = _bounds(spec, sim)
+    if spec.dt is not None:
+        _check_given(float(spec.dt), starts, pieces)
+        return TimeStep((0.0,), (float(spec.dt),), ("given",), auto=False, bounds=("given",))
+    return _auto(starts, pieces)
