@@ -39,16 +39,25 @@ def split(overrides: list[str]) -> tuple[list[str], dict[str, list[str]]]:
     return fixed, swept
 
 
+def _merged(overrides: list[str], params: dict[str, Any] | None
+            ) -> tuple[list[str], dict[str, list[str]]]:
+    """``(fixed, swept)`` of a sweep as Hydra's basic sweeper sees it: on the command line the
+    last override of a key wins (at the place of its first), and a command-line override,
+    sweep or single value, replaces the ``params`` entry of the same key."""
+    last: dict[str, str] = {}
+    for override in overrides:
+        if not is_hydra(override):
+            last[key_of(override)] = override
+    cli_fixed, cli_swept = split(list(last.values()))
+    fixed, swept = split([f"{k}={v}" for k, v in (params or {}).items() if key_of(k) not in last])
+    swept.update(cli_swept)
+    return fixed + cli_fixed, swept
+
+
 def expand(overrides: list[str], params: dict[str, Any] | None = None) -> list[list[str]]:
     """The overrides of every job: the fixed ones plus one value of each swept key, for every
     combination (Hydra's own overrides are left out)."""
-    own = [o for o in overrides if not is_hydra(o)]
-    fixed, swept = split([f"{k}={v}" for k, v in (params or {}).items()])
-    cli_fixed, cli_swept = split(own)
-    swept.update(cli_swept)
-    for override in cli_fixed:  # a single value on the command line replaces a params sweep
-        swept.pop(key_of(override), None)
-    fixed = [o for o in fixed + cli_fixed if key_of(o) not in {key_of(k) for k in swept}]
+    fixed, swept = _merged(overrides, params)
     if not swept:
         return [fixed]
     return [fixed + list(combo) for combo in itertools.product(*swept.values())]
@@ -56,9 +65,7 @@ def expand(overrides: list[str], params: dict[str, Any] | None = None) -> list[l
 
 def swept_keys(overrides: list[str], params: dict[str, Any] | None = None) -> list[str]:
     """The keys a sweep varies."""
-    _, swept = split([f"{k}={v}" for k, v in (params or {}).items()])
-    _, cli_swept = split([o for o in overrides if not is_hydra(o)])
-    return [key_of(k) for k in {**swept, **cli_swept}]
+    return [key_of(k) for k in _merged(overrides, params)[1]]
 
 
 def values(overrides: list[str]) -> dict[str, Any]:
