@@ -6,26 +6,36 @@ overrides (``N/.hydra/overrides.yaml``) and its ``result.nc``.  Along a dimensio
 job numbers) it gives
 
 - the swept settings as coordinates, with their real types (``spring.G`` as numbers);
-- ``status``: ``complete``, ``incomplete`` (interrupted: a partial result or only a
-  checkpoint), ``failed`` (with its error line in ``error``, from ``error.txt``) or
-  ``missing`` (nothing was written);
-- every time series of the results, on one shared ``time`` axis (the union of the runs' sample
-  times; a run without a sample at a time has NaN there: runs of one sweep share their axis
-  unless their durations or sampling differ);
+- ``status`` (``verdict``): ``complete`` (a complete result, whatever else the folder holds),
+  ``failed`` (the latest attempt failed: its error line in ``error``, from ``error.txt``),
+  ``incomplete`` (interrupted: a partial result or only a checkpoint) or ``missing``;
+- the step each run took: ``dt_used`` (s; the smallest, if it took several) and ``dt_bound``
+  (what chose it: ``given``, or with ``dt: auto`` the ``stiffness``, ``advection`` or
+  ``resolution`` bound) along ``run``, and every piece in ``time_step``, ``time_step_start``
+  and ``time_step_bound`` over ``(run, dt_piece)``: with ``dt: auto`` a sweep over the
+  stiffness sweeps the step too;
+- every time series of the results, each run on its own samples: dimensions ``(run,
+  sample)``, with ``time(run, sample)`` the run's own sample times, padded with NaN after its
+  last sample (CF's incomplete multidimensional array of time series).  Runs of one sweep take
+  different steps and so different sample times; a shared axis would leave every run NaN at
+  most of the others' times.  ``collect(path, times=T)`` interpolates every run onto the
+  common times ``T`` instead (a 1D ``time`` dimension; NaN outside a run's own time span;
+  counts held at their last sample);
 - every scalar variable (``first_detachment_time``) and the runs' numeric attributes
-  (``wall_clock_seconds``, ``steps``, ``n_particles``, ...);
+  (``wall_clock_seconds``, ``steps``, ``end_time``, ``n_particles``, ...);
 - the detachment events of all runs, one ``event`` dimension with ``event_run`` naming the run.
 
 The network, snapshots and other per-particle variables stay in the jobs' own files
 (``job_dir`` says where).  Files are read one by one and closed (no dask).
 
 ``to_frame(ds, at="final" | "all")`` is the tidy ``pandas.DataFrame``: one row per run (or per
-run and time) with the swept settings, the status and the detachment summary.
+run and sample) with the swept settings, the step, the status and the detachment summary.
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -40,13 +50,17 @@ from framework.errors import ConfigError
 RESULT_NAME = "result.nc"
 ERROR_NAME = "error.txt"
 COMPLETE, INCOMPLETE, FAILED, MISSING = "complete", "incomplete", "failed", "missing"
+#: the global attribute ``biofilm_ib_file`` of a collected sweep (a run's result is "result")
+SWEEP_KIND = "sweep"
 #: numeric result attributes kept per run
-RUN_ATTRIBUTES = ("wall_clock_seconds", "steps", "dt", "seed", "n_particles",
+RUN_ATTRIBUTES = ("wall_clock_seconds", "steps", "end_time", "seed", "n_particles",
                   "n_particle_links", "n_anchor_links", "initially_attached_particles",
                   "spring_shear_modulus", "resumed")
+#: the per-piece record of the step a run took (``framework.output.time_step_table``)
+TIME_STEP = ("time_step", "time_step_start", "time_step_bound")
 
 
-def _jobs(sweep_dir: Path) -> tuple[dict[int, list[str]], list[str]]:
+def jobs_of(sweep_dir: Path) -> tuple[dict[int, list[str]], list[str]]:
     """Job number -> overrides, for every job the sweep should have; and the swept keys."""
     found = {}
     for child in sweep_dir.iterdir():
@@ -72,30 +86,83 @@ def _jobs(sweep_dir: Path) -> tuple[dict[int, list[str]], list[str]]:
     return dict(sorted(found.items())), keys
 
 
-def _error_line(path: Path) -> str:
-    lines = [line.strip() for line in path.read_text().splitlines() if line.strip()]
-    return lines[-1] if lines else "failed"
+@dataclass(frozen=True)
+class Verdict:
+    """What a job folder says of its run: ``status``, and for a failed run the error line and
+    the error's class name (``ConfigError``, ``SimulationUnstable``, ``OutputError``, ...)."""
+
+    status: str
+    error: str = ""
+    error_class: str = ""
 
 
-def _load(job_dir: Path) -> tuple[str, str, xr.Dataset | None]:
-    """(status, error line, the result or None) of one job."""
+def _error(path: Path) -> tuple[str, str]:
+    """(error line, class name) of an ``error.txt``: its first line ``Class: message``; a file
+    that begins with a traceback (older runs) ends with that line."""
+    lines = [line.strip() for line in path.read_text(errors="replace").splitlines()
+             if line.strip()]
+    if not lines:
+        return "failed", ""
+    line = lines[-1] if lines[0].startswith("Traceback") else lines[0]
+    name = line.split(":", 1)[0] if ":" in line else ""
+    return line, (name if name.isidentifier() else "")
+
+
+def _complete(path: Path) -> bool | None:
+    """Whether the result file ``path`` is complete; None if it cannot be read."""
+    try:
+        with xr.open_dataset(path) as ds:
+            return bool(int(ds.attrs.get("complete", 0)))
+    except (OSError, ValueError, RuntimeError):
+        return None
+
+
+def verdict(job_dir: str | os.PathLike) -> Verdict:
+    """The status of the run in ``job_dir``, from what its latest attempt left.  A complete
+    result wins over anything beside it (an ``error.txt`` of a refused resume, say); a run
+    clears the ``error.txt`` of earlier attempts when it starts, so one that is there belongs
+    to the latest attempt."""
+    job_dir = Path(job_dir)
     result = job_dir / RESULT_NAME
+    done = _complete(result) if result.exists() else None
+    if done:
+        return Verdict(COMPLETE)
     if (job_dir / ERROR_NAME).exists():
-        return FAILED, _error_line(job_dir / ERROR_NAME), None
-    if result.exists():
+        return Verdict(FAILED, *_error(job_dir / ERROR_NAME))
+    if result.exists() or any(job_dir.glob("checkpoint*.npz")):
+        return Verdict(INCOMPLETE, "" if done is not None else f"{result.name} is unreadable")
+    return Verdict(MISSING)
+
+
+def jobs_status(sweep_dir: str | os.PathLike) -> dict[int, Verdict]:
+    """The verdict of every job a sweep folder should have (read from the files' attributes
+    only: cheap enough for the end of every multirun)."""
+    sweep_dir = Path(sweep_dir)
+    jobs, _ = jobs_of(sweep_dir)
+    return {number: verdict(sweep_dir / str(number)) for number in jobs}
+
+
+def _load(job_dir: Path) -> tuple[Verdict, xr.Dataset | None]:
+    """The verdict of one job and its result, if it has a readable one."""
+    found = verdict(job_dir)
+    result = job_dir / RESULT_NAME
+    if found.status in (COMPLETE, INCOMPLETE) and result.exists() and not found.error:
         with xr.open_dataset(result) as ds:
-            ds = ds.load()
-        return (COMPLETE if int(ds.attrs.get("complete", 0)) else INCOMPLETE), "", ds
-    if any(job_dir.glob("checkpoint*.npz")):
-        return INCOMPLETE, "", None
-    return MISSING, "", None
+            return found, ds.load()
+    return found, None
 
 
 def _kept(ds: xr.Dataset) -> xr.Dataset:
-    """The time series and scalars of one result, and its numeric attributes as scalars."""
+    """The time series and scalars of one result, the record of its step, and its numeric
+    attributes as scalars."""
     keep = [name for name, var in ds.data_vars.items()
             if var.dims in ((), ("time",)) and var.dtype.kind in "biuf"]
+    keep += [name for name in TIME_STEP if name in ds]
     out = ds[keep].drop_vars([c for c in ds[keep].coords if c != "time"])
+    if "time" in out.coords:  # the sample times become a variable of their own
+        times = out["time"]
+        out = out.drop_vars("time").rename_dims(time="sample")
+        out["time"] = ("sample", times.values, times.attrs)
     for key in RUN_ATTRIBUTES:
         value = ds.attrs.get(key)
         if isinstance(value, (int, float, np.integer, np.floating)):
@@ -113,31 +180,81 @@ def _events(ds: xr.Dataset, run: int) -> xr.Dataset | None:
 
 
 def _stacked(parts: list[xr.Dataset]) -> xr.Dataset:
-    """The runs' time series and scalars along ``run``, on the union of their sample times;
-    NaN where a run has no value (a failed or missing run has none at all)."""
-    times = [p.time.values for p in parts if "time" in p.coords]
-    union = np.unique(np.concatenate(times)) if times else np.zeros(0)
-    shared = times and all(t.shape == times[0].shape and np.array_equal(t, times[0])
-                           for t in times)
-    if shared:
-        union = times[0]
+    """The runs' variables along ``run``: scalars as they are, and 1D ones (``sample``,
+    ``dt_piece``) each run's own, padded at the end (NaN, or "" for strings); a failed or
+    missing run has none at all."""
     names: dict[str, tuple] = {}
     for p in parts:
         for name, var in p.data_vars.items():
-            names.setdefault(name, (var.dims, var.attrs))
+            names.setdefault(name, (var.dims, var.attrs, var.dtype.kind))
+    sizes = {dim: max((p.sizes.get(dim, 0) for p in parts), default=0)
+             for dims, _, _ in names.values() for dim in dims}
     data = {}
-    for name, (dims, attrs) in names.items():
+    for name, (dims, attrs, kind) in names.items():
+        text = kind in "OUS"
+        blank = np.full([sizes[d] for d in dims], "" if text else np.nan,
+                        dtype=object if text else float)
         rows = []
         for p in parts:
-            if name not in p:
-                rows.append(np.full(union.size, np.nan) if dims else np.nan)
-            elif dims:
-                rows.append(p[name].astype(float).reindex(time=union).values)
-            else:
-                rows.append(float(p[name].values))
+            row = blank.copy()
+            if name in p:
+                values = p[name].values
+                row[tuple(slice(0, n) for n in values.shape)] = values
+            rows.append(row)
         data[name] = (("run", *dims), np.array(rows), attrs)
-    coords = {"time": ("time", union, {"units": "s", "long_name": "time"})} if times else {}
-    return xr.Dataset(data, coords=coords)
+    out = xr.Dataset(data)
+    if "time" in out:
+        out = out.set_coords("time")
+        out["time"].attrs = {"units": "s", "long_name": "time of each run's samples",
+                             "standard_name": "time"}
+    return out
+
+
+def _interpolated(data: xr.Dataset, times: np.ndarray) -> xr.Dataset:
+    """The ``(run, sample)`` series of ``data`` on the common ``times`` (s): linear between a
+    run's samples, counts (integer series) held at their last sample, NaN outside the run's
+    own time span."""
+    times = np.asarray(times, dtype=float)
+    own = data["time"].values
+    series = [n for n, v in data.data_vars.items() if v.dims == ("run", "sample")]
+    out = data.drop_vars([*series, "time"]).drop_dims("sample", errors="ignore")
+    for name in series:
+        values = data[name].values
+        counts = data[name].attrs.get("units") == "1" and np.all(
+            np.isnan(values) | (values == np.round(values)))
+        rows = np.full((values.shape[0], times.size), np.nan)
+        for r in range(values.shape[0]):
+            ok = np.isfinite(own[r]) & np.isfinite(values[r])
+            t, v = own[r][ok], values[r][ok]
+            if t.size == 0:
+                continue
+            inside = (times >= t[0]) & (times <= t[-1])
+            if counts:
+                index = np.searchsorted(t, times[inside], side="right") - 1
+                rows[r, inside] = v[index]
+            else:
+                rows[r, inside] = np.interp(times[inside], t, v)
+        out[name] = (("run", "time"), rows, data[name].attrs)
+    return out.assign_coords(time=("time", times, {"units": "s", "standard_name": "time",
+                                                   "long_name": "common time the runs are "
+                                                                "interpolated to"}))
+
+
+def _dt_used(data: xr.Dataset, n_runs: int) -> dict[str, tuple]:
+    """Per run: the smallest step it took (s) and the bound that chose it."""
+    used, bound = np.full(n_runs, np.nan), np.full(n_runs, "", dtype=object)
+    if "time_step" in data:
+        steps = data["time_step"].values
+        for r in range(n_runs):
+            if np.isfinite(steps[r]).any():
+                i = int(np.nanargmin(steps[r]))
+                used[r] = steps[r, i]
+                bound[r] = data["time_step_bound"].values[r, i]
+    return {"dt_used": ("run", used, {"units": "s", "long_name": "the time step the run took "
+                                                                 "(its smallest, if several)"}),
+            "dt_bound": ("run", bound, {"long_name": "what chose dt_used: given, or the "
+                                                     "stiffness, advection or resolution "
+                                                     "bound of dt: auto"})}
 
 
 def _typed(values: list[Any]) -> np.ndarray:
@@ -150,22 +267,25 @@ def _typed(values: list[Any]) -> np.ndarray:
     return np.array([str(v) for v in values], dtype=object)
 
 
-def collect(path: str | os.PathLike) -> xr.Dataset:
-    """Every job of the sweep folder ``path`` along ``run`` (see the module docstring)."""
+def collect(path: str | os.PathLike, times: np.ndarray | None = None) -> xr.Dataset:
+    """Every job of the sweep folder ``path`` along ``run``, each run's time series on its own
+    samples, or, with ``times`` (s), interpolated onto those (see the module docstring)."""
     sweep_dir = Path(path)
     if not sweep_dir.is_dir():
         raise ConfigError(f"{sweep_dir}: no such sweep folder")
-    jobs, keys = _jobs(sweep_dir)
+    jobs, keys = jobs_of(sweep_dir)
     runs, statuses, errors, parts, events = [], [], [], [], []
     for number, _overrides in jobs.items():
-        status, error, ds = _load(sweep_dir / str(number))
+        found, ds = _load(sweep_dir / str(number))
         runs.append(number)
-        statuses.append(status)
-        errors.append(error)
+        statuses.append(found.status)
+        errors.append(found.error if found.status == FAILED else "")
         parts.append(_kept(ds) if ds is not None else xr.Dataset())
-        if ds is not None and (found := _events(ds, number)) is not None:
-            events.append(found)
+        if ds is not None and (event_table := _events(ds, number)) is not None:
+            events.append(event_table)
     data = _stacked(parts)
+    if times is not None and "time" in data:
+        data = _interpolated(data, times)
     coords: dict[str, Any] = {"run": ("run", np.array(runs))}
     settings = [sweeps.values(o) for o in jobs.values()]
     for key in keys:
@@ -177,6 +297,7 @@ def collect(path: str | os.PathLike) -> xr.Dataset:
                        {"long_name": "the error line of a failed run"})
     coords["job_dir"] = ("run", np.array([str(sweep_dir / str(r)) for r in runs],
                                          dtype=object), {"long_name": "the job's run folder"})
+    coords.update(_dt_used(data, len(runs)))
     data = data.drop_vars([k for k in keys if k in data.data_vars])  # the setting itself wins
     data = data.assign_coords(coords)
     if events:
@@ -184,6 +305,8 @@ def collect(path: str | os.PathLike) -> xr.Dataset:
                                          coords="minimal", compat="override", join="outer")],
                         compat="no_conflicts", join="outer", combine_attrs="override")
     data.attrs = {"title": f"biofilm-ib sweep {sweep_dir}", "Conventions": "CF-1.12",
+                  "biofilm_ib_file": SWEEP_KIND, "featureType": "timeSeries",
+                  "time_layout": "interpolated" if times is not None else "own samples",
                   "sweep_dir": str(sweep_dir), "swept": " ".join(keys),
                   "runs": len(runs), **{s: statuses.count(s)
                                         for s in (COMPLETE, INCOMPLETE, FAILED, MISSING)}}
@@ -253,8 +376,16 @@ def to_frame(ds: xr.Dataset, at: str = "final") -> pd.DataFrame:
     if at == "final":
         return columns.join(_summary(ds)).reset_index()
     if at == "all":
-        series = [name for name, var in ds.data_vars.items() if var.dims == ("run", "time")]
-        frame = ds[series].drop_vars([c for c in ds[series].coords
-                                      if c not in ("run", "time")]).to_dataframe()
-        return frame.reset_index().merge(columns.reset_index(), on="run")
+        sample = "sample" if "sample" in ds.dims else "time"
+        series = [name for name, var in ds.data_vars.items() if var.dims == ("run", sample)]
+        table = ds[series].drop_vars([c for c in ds[series].coords
+                                      if c not in ("run", "time", sample)])
+        if sample == "sample":  # each run's own samples; the padding is no sample
+            table = table.reset_coords("time")
+            frame = table.to_dataframe().dropna(subset=["time"])
+            frame = frame.reset_index().drop(columns="sample")
+            frame = frame[["run", "time", *series]]
+        else:
+            frame = table.to_dataframe().reset_index()
+        return frame.merge(columns.reset_index(), on="run")
     raise ValueError(f'to_frame: at={at!r}; allowed are "final" and "all"')

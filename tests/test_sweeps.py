@@ -47,18 +47,18 @@ def test_the_collector_gathers_a_sweep_with_typed_settings_and_statuses(sweep_2x
     assert list(ds.status.values) == ["complete", "complete", "failed", "complete"]
     assert ds.error.values[2].startswith("SimulationUnstable: the run went unstable")
     assert ds.attrs["swept"] == "spring.G dt"
-    # the runs' samples: 41 at dt = 2.5e-4 s, 201 (about 200 per run) at 2e-5 s; one axis
-    with xr.open_dataset(sweep_2x2 / "0" / "result.nc") as a, \
-            xr.open_dataset(sweep_2x2 / "1" / "result.nc") as b:
-        union = np.union1d(a.time.values, b.time.values)
-    np.testing.assert_array_equal(ds.time.values, union)
+    # the runs' samples: 41 at dt = 2.5e-4 s, 251 (every step) at 2e-5 s; each its own
+    assert ds.time.dims == ("run", "sample") and ds.sizes["sample"] == 251
+    with xr.open_dataset(sweep_2x2 / "0" / "result.nc") as a:
+        np.testing.assert_array_equal(ds.time.values[0, :41], a.time.values)
     assert np.isfinite(ds.kinetic_energy.values[0]).sum() == 41
     assert np.all(np.isnan(ds.kinetic_energy.values[2]))
     # the runs' own numbers, against the jobs' own files
     with xr.open_dataset(sweep_2x2 / "1" / "result.nc") as one:
-        np.testing.assert_array_equal(ds.elastic_energy.sel(run=1, time=one.time).values,
-                                      one.elastic_energy.values)
+        np.testing.assert_array_equal(ds.elastic_energy.values[1], one.elastic_energy.values)
         assert float(ds.wall_clock_seconds[1]) == one.attrs["wall_clock_seconds"]
+    np.testing.assert_array_equal(ds.dt_used.values, [2.5e-4, 2e-5, np.nan, 2e-5])
+    assert list(ds.dt_bound.values) == ["given", "given", "", "given"]  # failed: no result
 
 
 def test_to_frame_gives_one_row_per_run_or_per_run_and_time(sweep_2x2):
@@ -75,7 +75,7 @@ def test_to_frame_gives_one_row_per_run_or_per_run_and_time(sweep_2x2):
     table = final.groupby("spring.G")["wall_clock_seconds"].count()  # what a user would do
     assert table.to_dict() == {1: 2, 100: 1}
     every = framework.to_frame(ds, at="all")
-    assert len(every) == 4 * ds.sizes["time"]
+    assert len(every) == 41 + 251 + 251  # each complete run's own samples; none of the failed
     assert {"run", "time", "spring.G", "elastic_energy"} <= set(every)
     with pytest.raises(ValueError, match="allowed are"):
         framework.to_frame(ds, at="last")
