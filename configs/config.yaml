@@ -28,5 +28,9 @@ hydra:
   job:
     name: biofilm-ib
     chdir: false
+  callbacks:
+    # after a multirun: one line per failed job, "N of M jobs failed", the exit status
+    sweep_report:
+      _target_: framework.cli.SweepReport
   help:
     app_name: biofilm-ib

@@ -11,6 +11,7 @@ import importlib.resources
 import logging
 import os
 import signal
+import tempfile
 import time
 from pathlib import Path
 
@@ -22,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from framework import checkpoint
 from framework.config import PluginChoice, RunSpec, resolve
-from framework.errors import ConfigError
+from framework.errors import ConfigError, OutputError
 from framework.families import CHOICE, FAMILIES, MANY
 from framework.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
 from framework.output import to_dataset, write_atomic
@@ -44,6 +45,8 @@ def _config_dir() -> str:
 
 CONFIG_DIR = _config_dir()
 RESULT_NAME = "result.nc"
+#: what a failed attempt leaves in its run folder: the error's class and message
+ERROR_NAME = "error.txt"
 
 
 def register_plugin_configs(registry: Registry) -> None:
@@ -96,27 +99,55 @@ def describe(sim: Simulation) -> str:
     return text
 
 
-def config_yaml(cfg: DictConfig) -> str:
-    """The resolved config as stored in results and checkpoints.
+def config_yaml(cfg: DictConfig, registry: Registry | None = None) -> str:
+    """The resolved config of what a run computes, as stored in results and checkpoints and
+    compared when a run resumes or a sweep skips a complete job.
 
-    ``resume`` is left out: it says how a run was carried out, not what was computed.
+    Left out: ``resume`` (how a run was carried out, not what was computed) and the observers
+    that only display (``display_only``: the progress bar, the figure), so that switching
+    those off on resume, or in a re-run sweep, changes nothing.
     """
+    registry = registry or default_registry()
     container = OmegaConf.to_container(cfg, resolve=True)
     container.pop("resume", None)
+    observers = container.get("observers") or {}
+    key = FAMILIES["observers"].name_key
+    for name, settings in list(observers.items()):
+        plugin = settings.get(key, name) if isinstance(settings, dict) else name
+        if plugin in registry.available()["observers"] and getattr(
+                registry.get("observers", plugin), "display_only", False):
+            del observers[name]
     return OmegaConf.to_yaml(OmegaConf.create(container))
 
 
-def complete_result_exists(cfg: DictConfig, outdir: str | os.PathLike) -> bool:
+def complete_result_exists(cfg: DictConfig, outdir: str | os.PathLike,
+                           registry: Registry | None = None) -> bool:
     """Whether ``outdir`` holds a complete result of exactly this config."""
-    path = Path(outdir) / RESULT_NAME
+    return _result_config(Path(outdir) / RESULT_NAME) == (1, config_yaml(cfg, registry))
+
+
+def _result_config(path: Path) -> tuple[int, str] | None:
+    """``(complete, config)`` of the result file ``path``; None if there is none to read."""
     if not path.exists():
-        return False
+        return None
     try:
         with xr.open_dataset(path) as ds:
-            return (int(ds.attrs.get("complete", 0)) == 1
-                    and ds.attrs.get("config") == config_yaml(cfg))
+            return int(ds.attrs.get("complete", 0)), str(ds.attrs.get("config", ""))
     except (OSError, ValueError):
-        return False
+        return None
+
+
+def begin_attempt(outdir: Path, config_text: str) -> None:
+    """Clear what earlier attempts left in the run folder that would misreport this one: the
+    ``error.txt`` of a failed attempt, and a result of another config (this attempt replaces
+    it; if it fails, that result must not pass for this run's).  A result of this same config
+    (a partial one being resumed, or a complete one being recomputed) stays until replaced."""
+    (outdir / ERROR_NAME).unlink(missing_ok=True)
+    found = _result_config(outdir / RESULT_NAME)
+    if found is not None and found[1] != config_text:
+        log.info("removing %s: the result of an earlier attempt with another config",
+                 outdir / RESULT_NAME)
+        (outdir / RESULT_NAME).unlink()
 
 
 def make_simulation(cfg: DictConfig, registry: Registry | None = None) -> Simulation:
@@ -126,13 +157,15 @@ def make_simulation(cfg: DictConfig, registry: Registry | None = None) -> Simula
     return Simulation(resolve(cfg, registry), registry)
 
 
-def check(cfg: DictConfig, registry: Registry | None = None) -> None:
+def check(cfg: DictConfig, registry: Registry | None = None) -> Simulation:
     """Everything a run would refuse, found without running it: the config resolved, the
-    simulation and its observers built (a ConfigError names the setting)."""
+    simulation and its observers built (a ConfigError names the setting).  Returns the
+    simulation, not run (its ``time_step`` is the step the run will take)."""
     registry = registry or default_registry()
     sim = make_simulation(cfg, registry)
     run = RunContext(sim=sim, outdir=None, config_text="", registry=registry)
     build_observers(sim.spec, run, registry, progress=False)
+    return sim
 
 
 # --- the parts of a run ----------------------------------------------------------------------
@@ -196,6 +229,7 @@ def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
         "seed": spec.seed,
         "wall_clock_seconds": run.wall_seconds(),
         "steps": sim.state.step,
+        "end_time": sim.state.t,
         "dt": sim.time_step.values[0],
         "dt_auto": int(sim.time_step.auto),
         "dt_choice": sim.time_step.describe(),
@@ -239,20 +273,47 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
     if outdir is not None:
         outdir = Path(outdir)
         outdir.mkdir(parents=True, exist_ok=True)
-    context = RunContext(sim=sim, outdir=outdir, config_text=config_yaml(cfg),
+    context = RunContext(sim=sim, outdir=outdir, config_text=config_yaml(cfg, registry),
                          registry=registry, started=started)
     sim.observers = build_observers(spec, context, registry, progress)
     if spec.resume:
         if outdir is None:
             raise ConfigError("resume=true: needs the run folder (outdir) of the run to resume")
-        if not checkpoint.paths(outdir) and complete_result_exists(cfg, outdir):
+        found = _result_config(outdir / RESULT_NAME)
+        if not checkpoint.paths(outdir) and found == (1, context.config_text):
             log.info("resume=true: %s already holds the complete result", outdir)
             with xr.open_dataset(outdir / RESULT_NAME) as ds:
                 return ds.load()
+        if not checkpoint.paths(outdir) and found is not None and found[1] != \
+                context.config_text:
+            raise ConfigError(f"resume=true: {outdir} holds the result of a run with another "
+                              f"config and no checkpoint; resume with that run's overrides, or "
+                              f"drop resume=true to replace it")
         _resume(sim, context)
+    if outdir is not None:
+        begin_attempt(outdir, context.config_text)
     complete = _loop(sim) == COMPLETE
     ds = to_dataset(sim, _attributes(sim, context, complete))
-    path = write_atomic(ds, outdir / RESULT_NAME) if outdir is not None else None
+    path = _write_result(ds, outdir) if outdir is not None else None
     for observer in sim.observers:
         observer.after_result(sim, path, complete)
     return ds
+
+
+def _write_result(ds: xr.Dataset, outdir: Path) -> Path:
+    """``outdir/result.nc``; if it cannot be written, the result is saved in the system's
+    temporary folder instead, and the ``OutputError`` says where, and where the last
+    checkpoint is."""
+    try:
+        return write_atomic(ds, outdir / RESULT_NAME)
+    except OutputError as exc:
+        spare = Path(tempfile.gettempdir()) / f"biofilm-ib-{time.strftime('%Y%m%d-%H%M%S')}-" \
+            f"{os.getpid()}-{RESULT_NAME}"
+        try:
+            kept = f"; the result is saved instead as {write_atomic(ds, spare)}"
+        except OutputError as again:
+            kept = f"; it could not be saved elsewhere either ({again.reason} in {spare.parent})"
+        found = checkpoint.paths(outdir)
+        kept += (f"; the last checkpoint is {found[0]}" if found else
+                 "; there is no checkpoint to resume from")
+        raise OutputError(f"{exc}{kept}", path=exc.path, reason=exc.reason) from None

@@ -22,6 +22,7 @@ import logging
 import os
 import re
 import shlex
+import shutil
 import signal
 import sys
 import traceback
@@ -31,18 +32,18 @@ from pathlib import Path
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
+from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from framework import api, checkpoint, sweeps
 from framework.config import did_you_mean
-from framework.errors import ConfigError, ConfigWarning, SimulationUnstable
+from framework.errors import ConfigError, ConfigWarning, OutputError
 from framework.registry import default_registry
 from framework.simulation import PREEMPTION_SIGNALS
 
 log = logging.getLogger("biofilm_ib")
-ERROR_FILE = "error.txt"
 PROGRAM = "biofilm-ib"
 
 
@@ -123,11 +124,12 @@ def check_jobs(args: list[str]) -> None:
         if _full_errors():
             raise
         _config_error(_explain(exc, [a for a in args if not a.startswith("-")]))
+    steps = []
     for overrides in jobs:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", ConfigWarning)
-                api.check(api.compose(overrides))
+                steps.append(api.check(api.compose(overrides)).time_step)
             for w in caught:
                 shown.setdefault(str(w.message), w)
         except (ConfigError, HydraException, OmegaConfBaseException) as exc:
@@ -140,6 +142,24 @@ def check_jobs(args: list[str]) -> None:
     for w in shown.values():
         _show_warning(w.message, w.category, w.filename, w.lineno)
         warnings.filterwarnings("ignore", message=re.escape(str(w.message)), category=w.category)
+    spread = step_spread(steps)
+    if spread:
+        print(f"{PROGRAM}: warning: {spread}", file=sys.stderr)
+
+
+def step_spread(steps: list) -> str | None:
+    """For the jobs of a sweep of which some take ``dt: auto``: whether they take different
+    steps, the spread and the bound that sets it, and how to compare them at one step."""
+    auto = [ts for ts in steps if ts.auto]
+    if len(steps) < 2 or not auto or len({ts.values for ts in steps}) == 1:
+        return None
+    smallest = [ts.smallest for ts in steps]
+    bounds = sorted({b for ts in auto for b in ts.bounds})
+    return (f"the {len(steps)} jobs take different time steps ({min(smallest):.3g} s to "
+            f"{max(smallest):.3g} s, set by dt: auto's {' and '.join(bounds)} bound): what "
+            f"depends on the step (detachment times, breakage) differs by it too; add "
+            f"dt={min(smallest):.3g} to compare them at one step (each result records its step: "
+            f"time_step, and dt_used in the collected sweep)")
 
 
 def _explain(exc: BaseException, overrides: list[str]) -> str:
@@ -150,9 +170,29 @@ def _explain(exc: BaseException, overrides: list[str]) -> str:
 
 
 # --- the task ----------------------------------------------------------------------------------
+#: exit status and one-line name of each way a run can fail; anything else is 1, "error"
+FAILURES = {"ConfigError": (2, "configuration error"), "SimulationUnstable": (3, "unstable run"),
+            "OutputError": (4, "output error")}
+#: which failure a sweep's exit status reports when several kinds happened, the worst first
+SEVERITY = (1, 4, 3, 2)
+
+
+def program() -> str:
+    """The program as it was started, for a command to copy: its bare name when that is what
+    the shell finds on PATH, else the path it was started by (``.venv/bin/biofilm-ib``)."""
+    started = sys.argv[0] if sys.argv and sys.argv[0] else PROGRAM
+    if started.endswith(".py"):  # python -m framework.cli, or the module file
+        return shlex.join([sys.executable, "-m", "framework.cli"])
+    name = os.path.basename(started)
+    found = shutil.which(name)
+    if found and os.path.exists(started) and os.path.samefile(found, started):
+        return name
+    return shlex.quote(started)
+
+
 def _resume_command(outdir: Path) -> str:
     args = [a for a in sys.argv[1:] if sweeps.key_of(a) not in ("resume", "hydra.run.dir")]
-    return shlex.join([PROGRAM, *args, "resume=true", f"hydra.run.dir={outdir}"])
+    return " ".join([program(), shlex.join([*args, "resume=true", f"hydra.run.dir={outdir}"])])
 
 
 def _summary(ds, outdir: Path) -> str:
@@ -162,9 +202,41 @@ def _summary(ds, outdir: Path) -> str:
     figure = outdir / "figure.png"
     where = f"result {outdir / api.RESULT_NAME}" + (f", figure {figure}" if figure.exists()
                                                     else "")
-    return (f"done: {a['steps']} steps to t = {float(ds.time.values[-1]):.6g} s in "
+    return (f"done: {a['steps']} steps to t = {float(a['end_time']):.6g} s in "
             f"{a['wall_clock_seconds']:.3g} s, {broken} links broken, detached fraction "
             f"{detached:.3g}; {where}")
+
+
+def failure(exc: BaseException) -> tuple[int, str]:
+    """The exit status and the one-line name of a run's failure."""
+    return FAILURES.get(type(exc).__name__, (1, "error"))
+
+
+def _record_failure(outdir: Path, exc: BaseException) -> str:
+    """Write ``error.txt`` (its first line ``ClassName: message``, then the traceback for an
+    error that is not one of ours); return where it is, or why it could not be written."""
+    text = f"{type(exc).__name__}: {exc}\n"
+    if type(exc).__name__ not in FAILURES:
+        text += "\n" + "".join(traceback.format_exception(exc))
+    path = outdir / api.ERROR_NAME
+    try:
+        path.write_text(text)
+    except OSError as err:
+        return f"(error.txt not written: {err.strerror})"
+    return str(path)
+
+
+def _job_failed(hc, outdir: Path, exc: BaseException) -> None:
+    """A sweep job's failure: ``error.txt`` and one line; the sweep goes on."""
+    status, kind = failure(exc)
+    where = _record_failure(outdir, exc)
+    overrides = " ".join(hc.overrides.task)
+    message = getattr(exc, "detail", None) or str(exc)
+    message = message.strip().splitlines()[0] if message.strip() else type(exc).__name__
+    kept = getattr(exc, "kept_checkpoint", None)
+    kept = f"; its last good state is kept in {kept}" if kept else ""
+    print(f"{PROGRAM}: job {hc.job.num} ({overrides}) failed, {kind} (exit {status}): "
+          f"{message}{kept}; details in {where}", file=sys.stderr, flush=True)
 
 
 def _task(cfg: DictConfig) -> None:
@@ -183,28 +255,77 @@ def _task(cfg: DictConfig) -> None:
                if hasattr(signal, name)}
     try:
         ds = api.run(cfg, outdir, progress=False if sweeping else None)
-    except (ConfigError, SimulationUnstable) as exc:
-        (outdir / ERROR_FILE).write_text(f"{type(exc).__name__}: {exc}\n")
-        if sweeping or _full_errors():
+    except Exception as exc:
+        if _full_errors():
+            _record_failure(outdir, exc)
             raise
-        kind = "configuration error" if isinstance(exc, ConfigError) else "unstable run"
+        if sweeping:
+            _job_failed(hc, outdir, exc)
+            return
+        status, kind = failure(exc)
+        _record_failure(outdir, exc)
+        if status == 1:  # not one of ours: the traceback is the report
+            raise
         print(f"{PROGRAM}: {kind}: {exc}", file=sys.stderr)
-        sys.exit(2 if isinstance(exc, ConfigError) else 3)
-    except Exception:
-        (outdir / ERROR_FILE).write_text(traceback.format_exc())
-        raise
+        sys.exit(status)
     if ds.attrs["complete"]:
         log.info(_summary(ds, outdir))  # Hydra's logger: the console and the run's log file
         return
     signum = signal.Signals[ds.attrs["interrupted_by"]]
-    how = "the sweep again into the same hydra.sweep.dir" if sweeping else \
+    how = "the same multirun again into the same hydra.sweep.dir" if sweeping else \
         _resume_command(outdir)
-    print(f"{PROGRAM}: interrupted ({signum.name}) at t = {float(ds.time.values[-1]):.6g} s, "
+    print(f"{PROGRAM}: interrupted ({signum.name}) at t = {float(ds.attrs['end_time']):.6g} s, "
           f"step {ds.attrs['steps']}; the checkpoint and the partial result are in {outdir}; "
           f"continue with: {how}", file=sys.stderr)
     if callable(requeue.get(signum.name)):  # submitit's: requeue the job, then exit
         requeue[signum.name](signum, None)
     sys.exit(128 + signum)
+
+
+class SweepReport(Callback):
+    """After a multirun (in the process that launched it, whatever the launcher): the failed
+    jobs one line each, ``N of M jobs failed``, and the exit status of the worst failure
+    (``SEVERITY``), which ``main`` exits with."""
+
+    #: the exit status the last multirun of this process asks for
+    status = 0
+
+    def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
+        from framework.collect import jobs_of, jobs_status
+
+        sweep_dir = Path(str(config.hydra.sweep.dir))
+        if not sweep_dir.is_dir():
+            return
+        verdicts = jobs_status(sweep_dir)
+        failed = {n: v for n, v in verdicts.items() if v.status == "failed"}
+        other = {n: v for n, v in verdicts.items() if v.status in ("incomplete", "missing")}
+        if not failed and not other:
+            log.info("all %d jobs complete in %s", len(verdicts), sweep_dir)
+            return
+        overrides, _ = jobs_of(sweep_dir)
+        for number, v in {**failed, **other}.items():
+            what = _kind_name(FAILURES.get(v.error_class, (1, ""))[0]) \
+                if v.status == "failed" else v.status
+            where = sweep_dir / str(number) / (api.ERROR_NAME if v.status == "failed" else "")
+            print(f"{PROGRAM}: job {number} ({' '.join(overrides.get(number, []))}): {what}; "
+                  f"{where}", file=sys.stderr)
+        statuses = [FAILURES.get(v.error_class, (1, ""))[0] for v in failed.values()]
+        worst = min(statuses, key=SEVERITY.index) if statuses else 1
+        kinds = ", ".join(f"{statuses.count(s)} {name}" for s, name in
+                          ((s, _kind_name(s)) for s in SEVERITY) if statuses.count(s))
+        left = f", {len(other)} incomplete or missing" if other else ""
+        advice = ("re-run the same multirun into the same hydra.sweep.dir: complete jobs are "
+                  "skipped, the others run again (an interrupted one resumes)")
+        if 3 in statuses:
+            advice += ("; an unstable job fails again at the same dt: continue it alone from "
+                       "its kept state with the command in its error.txt, or pin a smaller dt")
+        print(f"{PROGRAM}: {len(failed)} of {len(verdicts)} jobs failed"
+              f"{f' ({kinds})' if kinds else ''}{left}; {advice}", file=sys.stderr)
+        SweepReport.status = worst
+
+
+def _kind_name(status: int) -> str:
+    return {code: name for code, name in FAILURES.values()}.get(status, "error")
 
 
 _hydra_main = hydra.main(config_path=api.CONFIG_DIR, config_name="config",
@@ -241,6 +362,8 @@ def main() -> None:
     warnings.showwarning = _show_warning
     check_jobs(sys.argv[1:])
     _hydra_main()
+    if SweepReport.status:
+        sys.exit(SweepReport.status)
 
 
 def list_plugins() -> None:
@@ -276,9 +399,17 @@ def collect_main(argv: list[str] | None = None) -> None:
     except ConfigError as exc:
         print(f"biofilm-ib-collect: {exc}", file=sys.stderr)
         sys.exit(2)
-    write_atomic(ds, args.output)
-    if args.csv:
-        to_frame(ds).to_csv(args.csv, index=False)
+    try:
+        write_atomic(ds, args.output, "the collected sweep")
+        if args.csv:
+            to_frame(ds).to_csv(args.csv, index=False)
+    except OutputError as exc:
+        print(f"biofilm-ib-collect: {exc}", file=sys.stderr)
+        sys.exit(FAILURES["OutputError"][0])
+    except OSError as exc:
+        print(f"biofilm-ib-collect: cannot write {args.csv}: {exc.strerror or exc}",
+              file=sys.stderr)
+        sys.exit(FAILURES["OutputError"][0])
     counts = ", ".join(f"{ds.attrs[s]} {s}" for s in ("complete", "incomplete", "failed",
                                                        "missing") if ds.attrs[s])
     print(f"biofilm-ib-collect: {ds.attrs['runs']} runs ({counts}), swept "

@@ -284,12 +284,15 @@ def _bodies(scene: DictConfig, grid: Grid, registry: Registry, spring: PluginCho
 
 
 def _observers(registry: Registry, node: DictConfig) -> tuple[tuple[str, PluginChoice], ...]:
-    """Every observer in ``observers`` whose node is not ``false`` or ``null`` (off)."""
+    """Every observer in ``observers`` whose node is not ``false`` or ``null`` (off); ``true``
+    is the observer with its defaults."""
     key = FAMILIES["observers"].name_key
     chosen = []
     for name, settings in (node or {}).items():
         if settings is None or settings is False:
             continue
+        if settings is True:  # observers.NAME=true: on, with its defaults
+            settings = {}
         settings = OmegaConf.to_container(settings, resolve=True) if isinstance(
             settings, DictConfig) else dict(settings)
         settings.setdefault(key, str(name))

@@ -160,6 +160,10 @@ class Observer:
     #: after the observers whose series it samples, the checkpoint after everything
     order = 0
     series_attrs: dict[str, tuple[str, str]] = {}
+    #: True for an observer that only displays (a progress bar, a figure): it adds nothing to
+    #: the result file or the checkpoint, so its settings are not part of a run's identity (a
+    #: run resumes, and a sweep skips a complete job, whatever they are)
+    display_only = False
 
     def start(self, sim: Simulation, resumed: bool) -> None:
         """Before the first step of this run."""

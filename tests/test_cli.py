@@ -119,10 +119,14 @@ def test_ctrl_c_and_sigterm_checkpoint_and_print_the_resume_command(tmp_path, si
     assert (run_dir / checkpoint.CHECKPOINT_NAME).exists()  # written at the signal: no schedule
     with xr.open_dataset(run_dir / "result.nc") as partial:
         assert partial.attrs["complete"] == 0 and partial.attrs["steps"] > 0
-    command = err.strip().splitlines()[-1].split("continue with: ", 1)[1]
-    assert command.startswith("biofilm-ib ") and "resume=true" in command
-    resumed = subprocess.run([CLI, *command.split()[1:]], cwd=tmp_path, capture_output=True,
-                             text=True, timeout=300)
+    line = err.strip().splitlines()[-1]
+    command = line.split("continue with: ", 1)[1]
+    # the program as it was started (here by its path, not on PATH), run as printed
+    assert command.startswith(f"{CLI} ") and "resume=true" in command
+    stopped = float(partial.attrs["end_time"])
+    assert stopped > 0 and f"at t = {stopped:.6g} s, step {partial.attrs['steps']};" in line
+    resumed = subprocess.run(["bash", "-c", command], cwd=tmp_path, capture_output=True,
+                             text=True, timeout=300, env=dict(os.environ, PATH="/usr/bin:/bin"))
     assert resumed.returncode == 0, resumed.stderr
     reference = _cli([*LONG, "hydra.run.dir=reference"], tmp_path)
     assert reference.returncode == 0

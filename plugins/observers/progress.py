@@ -22,6 +22,7 @@ UPDATES = 500
 
 class Progress(Observer):
     name = "progress"
+    display_only = True
 
     def __init__(self, run: RunContext):
         self.total = run.sim.n_steps
