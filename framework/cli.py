@@ -156,7 +156,8 @@ def step_spread(steps: list) -> str | None:
     smallest = [ts.smallest for ts in steps]
     bounds = sorted({b for ts in auto for b in ts.bounds})
     return (f"the {len(steps)} jobs take different time steps ({min(smallest):.3g} s to "
-            f"{max(smallest):.3g} s, set by dt: auto's {' and '.join(bounds)} bound): what "
+            f"{max(smallest):.3g} s, set by dt: auto's {' and '.join(bounds)} "
+            f"bound{'s' if len(bounds) > 1 else ''}): what "
             f"depends on the step (detachment times, breakage) differs by it too; add "
             f"dt={min(smallest):.3g} to compare them at one step (each result records its step: "
             f"time_step, and dt_used in the collected sweep)")
@@ -311,8 +312,9 @@ class SweepReport(Callback):
                   f"{where}", file=sys.stderr)
         statuses = [FAILURES.get(v.error_class, (1, ""))[0] for v in failed.values()]
         worst = min(statuses, key=SEVERITY.index) if statuses else 1
-        kinds = ", ".join(f"{statuses.count(s)} {name}" for s, name in
-                          ((s, _kind_name(s)) for s in SEVERITY) if statuses.count(s))
+        kinds = ", ".join(f"{statuses.count(s)} {name}{'s' if statuses.count(s) > 1 else ''}"
+                          for s, name in ((s, _kind_name(s)) for s in SEVERITY)
+                          if statuses.count(s))
         left = f", {len(other)} incomplete or missing" if other else ""
         advice = ("re-run the same multirun into the same hydra.sweep.dir: complete jobs are "
                   "skipped, the others run again (an interrupted one resumes)")

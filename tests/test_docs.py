@@ -160,40 +160,67 @@ def guide_blocks(path: Path) -> list[tuple[str, str, str | None]]:
     return out
 
 
-def run_guide(folder: Path, check: bool = True) -> list[str]:
-    """Run the guide's blocks in order in ``folder`` (with ``.venv`` there pointing at this
-    environment); the outputs of the python blocks."""
+def run_guide(folder: Path, check: bool = True) -> dict:
+    """Run the guide's blocks in order in ``folder``, as a user with this environment active
+    would (its programs first on ``PATH``); each block with a ``text`` block after it must
+    print that text (bash: its standard output).  The python blocks' namespace."""
     import contextlib
     import io
     import os
     import subprocess
     import sys
 
-    (folder / ".venv").symlink_to(Path(sys.executable).parent.parent)
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+               VIRTUAL_ENV=str(Path(sys.executable).parent.parent))
     namespace: dict = {}
-    outputs = []
     here = os.getcwd()
     os.chdir(folder)
     try:
         for kind, code, expected in guide_blocks(ROOT / "docs" / "guide.md"):
             if kind == "bash":
                 done = subprocess.run(["bash", "-euo", "pipefail", "-c", code], cwd=folder,
-                                      capture_output=True, text=True, timeout=600)
+                                      env=env, capture_output=True, text=True, timeout=600)
                 assert done.returncode == 0, f"{code}\n{done.stdout}\n{done.stderr}"
-                continue
-            printed = io.StringIO()
-            with contextlib.redirect_stdout(printed):
-                exec(compile(code, "guide.md", "exec"), namespace)  # noqa: S102
-            outputs.append(printed.getvalue())
+                printed = done.stdout
+            else:
+                out = io.StringIO()
+                with contextlib.redirect_stdout(out):
+                    exec(compile(code, "guide.md", "exec"), namespace)  # noqa: S102
+                printed = out.getvalue()
             if check and expected is not None:
-                assert printed.getvalue().rstrip() == expected.rstrip(), \
-                    f"{code}\nprinted:\n{printed.getvalue()}\nthe guide shows:\n{expected}"
+                assert printed.rstrip() == expected.rstrip(), \
+                    f"{code}\nprinted:\n{printed}\nthe guide shows:\n{expected}"
     finally:
         os.chdir(here)
-    return outputs
+    return namespace
+
+
+def _untracked() -> set[str]:
+    import subprocess
+
+    done = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=ROOT,
+                          capture_output=True, text=True)
+    return set(done.stdout.splitlines()) if done.returncode == 0 else set()
 
 
 def test_the_guide_runs_as_written(tmp_path):
-    """Every command and code block of docs/guide.md, in order, in a fresh folder; each python
-    block prints what the guide shows under it."""
-    run_guide(tmp_path)
+    """Every command and code block of docs/guide.md, in order, in a fresh folder outside the
+    project; each prints what the guide shows under it, the project folder gains no file, and
+    the guide's sweep figure draws every run's line over the run's whole time range."""
+    import numpy as np
+
+    before = _untracked()
+    namespace = run_guide(tmp_path)
+    assert _untracked() == before, "following the guide left files in the project folder"
+    ds, lines = namespace["ds"], namespace["ax"].lines
+    assert len(lines) == ds.sizes["run"]
+    drawn = {line.get_label(): line for line in lines}
+    for r in range(ds.sizes["run"]):
+        run = ds.isel(run=r)
+        own = run.time.values[np.isfinite(run.time.values)]
+        label = f"G = {float(run['spring.G'])} Pa, factor {float(run['breakage.factor'])}"
+        x, y = (np.asarray(v, dtype=float) for v in drawn[label].get_data())
+        assert np.isfinite(x).all() and np.isfinite(y).all(), f"{label}: a gap in its line"
+        assert np.array_equal(x, own), f"{label}: not drawn over its own samples"
+        assert x[0] == 0.0 and np.isclose(x[-1], float(run.end_time)), label
+    assert (tmp_path / "sweep.png").stat().st_size > 0
