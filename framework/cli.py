@@ -402,7 +402,7 @@ def collect_main(argv: list[str] | None = None) -> None:
         print(f"biofilm-ib-collect: {exc}", file=sys.stderr)
         sys.exit(2)
     try:
-        write_atomic(ds, args.output, "the collected sweep")
+        write_atomic(ds, args.output, "collected sweep")
         if args.csv:
             to_frame(ds).to_csv(args.csv, index=False)
     except OutputError as exc:

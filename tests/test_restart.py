@@ -131,3 +131,28 @@ def test_sweep_records_failures_goes_on_and_skips_complete_runs(tmp_path):
     second = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert "skipping" in second.stdout + second.stderr
     assert (sweep / "0" / "result.nc").stat().st_mtime_ns == stamp
+
+
+def test_a_checkpoint_that_cannot_be_written_is_one_line_naming_the_last_one(tmp_path,
+                                                                            monkeypatch):
+    """The disk fills while a checkpoint is written: one OutputError line with the system's
+    reason and the checkpoint that is still there; the earlier checkpoint is untouched."""
+    import errno
+
+    from framework.errors import OutputError
+
+    path = tmp_path / checkpoint.CHECKPOINT_NAME
+    checkpoint.write(path, {"step": 1, "x": np.arange(4.0)})
+    before = path.read_bytes()
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(checkpoint.os, "fsync", full)
+    with pytest.raises(OutputError) as caught:
+        checkpoint.write(path, {"step": 2, "x": np.arange(8.0)})
+    message = str(caught.value)
+    assert "\n" not in message and "No space left on device" in message
+    assert f"the last checkpoint is {path}" in message
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]

@@ -113,6 +113,12 @@ def test_a_missing_job_is_reported_and_the_command_writes_the_file(sweep_2x2, tm
     bad = subprocess.run([COLLECT, str(tmp_path / "nowhere")], capture_output=True, text=True,
                          timeout=60)
     assert bad.returncode == 2 and "no such sweep folder" in bad.stderr
+    (tmp_path / "a_file").write_text("")
+    unwritable = subprocess.run([COLLECT, str(copy), "-o", str(tmp_path / "a_file" / "s.nc")],
+                                capture_output=True, text=True, timeout=120)
+    assert unwritable.returncode == 4, unwritable.stderr
+    assert unwritable.stderr.count("\n") == 1
+    assert "could not write the collected sweep" in unwritable.stderr
 
 
 @pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
