@@ -111,7 +111,8 @@ def _wait_for_steps(run_dir: Path, proc) -> None:
 @pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_ctrl_c_and_sigterm_checkpoint_and_print_the_resume_command(tmp_path, signum, status):
     run_dir = tmp_path / "run"
-    proc = _start([*LONG, f"hydra.run.dir={run_dir}"], tmp_path)
+    bare = dict(os.environ, PATH="/usr/bin:/bin")  # started by its path; not on PATH
+    proc = _start([*LONG, f"hydra.run.dir={run_dir}"], tmp_path, env=bare)
     _wait_for_steps(run_dir, proc)
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=120)
@@ -126,7 +127,7 @@ def test_ctrl_c_and_sigterm_checkpoint_and_print_the_resume_command(tmp_path, si
     stopped = float(partial.attrs["end_time"])
     assert stopped > 0 and f"at t = {stopped:.6g} s, step {partial.attrs['steps']};" in line
     resumed = subprocess.run(["bash", "-c", command], cwd=tmp_path, capture_output=True,
-                             text=True, timeout=300, env=dict(os.environ, PATH="/usr/bin:/bin"))
+                             text=True, timeout=300, env=bare)
     assert resumed.returncode == 0, resumed.stderr
     reference = _cli([*LONG, "hydra.run.dir=reference"], tmp_path)
     assert reference.returncode == 0

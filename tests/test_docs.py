@@ -200,7 +200,8 @@ def _untracked() -> set[str]:
 
     done = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=ROOT,
                           capture_output=True, text=True)
-    return set(done.stdout.splitlines()) if done.returncode == 0 else set()
+    return {line for line in done.stdout.splitlines() if line.startswith("??")} \
+        if done.returncode == 0 else set()
 
 
 def test_the_guide_runs_as_written(tmp_path):

@@ -224,6 +224,8 @@ def tiny_folder(tmp_path):
     """A 1 MB filesystem (tmpfs), where the system lets us mount one (root, as in CI)."""
     folder = tmp_path / "tiny"
     folder.mkdir()
+    if shutil.which("mount") is None or shutil.which("umount") is None:
+        pytest.skip("no mount command here")
     mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(folder)],
                              capture_output=True)
     if mounted.returncode != 0:
