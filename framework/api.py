@@ -7,9 +7,11 @@ let the observers finish (figure, checkpoint clean-up).
 
 from __future__ import annotations
 
+import difflib
 import importlib.resources
 import logging
 import os
+import re
 import signal
 import tempfile
 import time
@@ -19,10 +21,12 @@ import xarray as xr
 from hydra import compose as hydra_compose
 from hydra import initialize_config_dir
 from hydra.core.config_store import ConfigStore
+from hydra.errors import ConfigCompositionException, HydraException
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
-from framework import checkpoint
-from framework.config import PluginChoice, RunSpec, resolve
+from framework import checkpoint, sweeps
+from framework.config import PluginChoice, RunSpec, renamed, resolve
 from framework.errors import ConfigError, OutputError
 from framework.families import CHOICE, FAMILIES, MANY
 from framework.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
@@ -70,9 +74,46 @@ def compose(overrides: list[str] | None = None, config_name: str = "config",
     """The project's config composed with Hydra, as ``biofilm-ib OVERRIDES...`` would see it
     (with Hydra's own node ``hydra`` when ``return_hydra_config``)."""
     register_plugin_configs(registry or default_registry())
-    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
-        return hydra_compose(config_name=config_name, overrides=list(overrides or []),
-                             return_hydra_config=return_hydra_config)
+    try:
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+            return hydra_compose(config_name=config_name, overrides=list(overrides or []),
+                                 return_hydra_config=return_hydra_config)
+    except ConfigCompositionException as exc:  # Hydra's "To append ... use +KEY": ours instead
+        missing = re.search(r"Could not override '([^']+)'", str(exc))
+        line = missing and unknown_key(missing.group(1), list(overrides or []))
+        if line:
+            raise ConfigError(line) from None
+        raise
+
+
+def unknown_key(key: str, overrides: list[str]) -> str | None:
+    """For an override of a key the config does not have, one line: the new name of a renamed
+    key, or the first part of the key that is not there with the closest valid names at that
+    level (the config composed without that override)."""
+    moved = renamed(key)
+    if moved:
+        return moved
+    rest = [a for a in overrides if sweeps.key_of(a) != key]
+    try:
+        cfg = compose(rest)
+    except (HydraException, OmegaConfBaseException, ConfigError):
+        return None
+    node, parts = cfg, key.split(".")
+    for depth, part in enumerate(parts):
+        where = ".".join(parts[:depth])
+        if not isinstance(node, DictConfig):
+            return f"{key}: {where} is a setting, not a group of settings"
+        if part not in node:
+            allowed = [str(k) for k in node]
+            close = difflib.get_close_matches(part, allowed, n=2)
+            leaf = depth == len(parts) - 1
+            if not leaf:  # the whole key as it should read
+                close = [".".join([*parts[:depth], c, *parts[depth + 1:]]) for c in close]
+            hint = f"did you mean {' or '.join(close)}? " if close else ""
+            level = "here" if leaf else f"in {where or 'the top level'}"
+            return f"{key}: unknown setting; {hint}allowed {level}: {', '.join(allowed)}"
+        node = node[part]
+    return None
 
 
 def _version() -> str:

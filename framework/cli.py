@@ -38,7 +38,6 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from framework import api, checkpoint, sweeps
-from framework.config import did_you_mean
 from framework.errors import ConfigError, ConfigWarning, OutputError
 from framework.registry import default_registry
 from framework.simulation import PREEMPTION_SIGNALS
@@ -59,24 +58,6 @@ def one_line(exc: BaseException) -> str:
         return f"{first}{hint}; available: {', '.join(options)}"
     lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
     return "; ".join(lines[:2]) if lines else first
-
-
-def unknown_key(key: str, overrides: list[str]) -> str | None:
-    """For an override of a key the config does not have, one line with the closest valid
-    names at that level (the config composed without that override)."""
-    rest = [a for a in overrides if sweeps.key_of(a) != key]
-    try:
-        cfg = api.compose(rest)
-    except (HydraException, OmegaConfBaseException, ConfigError):
-        return None
-    parent, _, last = key.rpartition(".")
-    node = OmegaConf.select(cfg, parent) if parent else cfg
-    if not isinstance(node, DictConfig):
-        return None
-    allowed = [str(k) for k in node]
-    return f"{key}: unknown setting; {did_you_mean(last, allowed)}allowed here: " \
-        f"{', '.join(allowed)}"
-
 
 
 def _full_errors() -> bool:
@@ -166,7 +147,7 @@ def step_spread(steps: list) -> str | None:
 def _explain(exc: BaseException, overrides: list[str]) -> str:
     missing = re.search(r"Could not override '([^']+)'", str(exc))
     if missing:
-        return unknown_key(missing.group(1), overrides) or one_line(exc)
+        return api.unknown_key(missing.group(1), overrides) or one_line(exc)
     return one_line(exc)
 
 

@@ -110,6 +110,31 @@ def _typed(schema: Any, node: Any, where: str) -> DictConfig:
         raise ConfigError(f"{key}: {msg}") from None
 
 
+#: settings that were renamed: old key -> the key that replaced it (the top config's ``output``
+#: group became the observers' own settings, issue 7)
+RENAMED = {
+    "output.snapshot_interval": "observers.snapshots.interval",
+    "output.metrics_interval": "observers.metrics.interval",
+    "output.checkpoint_interval": "observers.checkpoint.interval",
+    "output.checkpoint_wall_interval": "observers.checkpoint.wall_interval",
+    "output.figure": "observers.figure",
+    "output.progress": "observers.progress",
+}
+#: groups that were renamed as a whole: old prefix -> what replaced it
+RENAMED_GROUPS = {"output": "observers.NAME.*"}
+
+
+def renamed(key: str) -> str | None:
+    """One line for a key that was renamed (``output.snapshot_interval``), or None."""
+    if key in RENAMED:
+        return f"{key}: this setting is now {RENAMED[key]}"
+    head = key.split(".", 1)[0]
+    if head in RENAMED_GROUPS and "." in key:
+        return (f"{key}: the {head}.* settings are now {RENAMED_GROUPS[head]} (one of "
+                f"{', '.join(sorted(RENAMED.values()))})")
+    return None
+
+
 def did_you_mean(name: str, allowed: list[str]) -> str:
     """``"did you mean X? "`` for the closest of ``allowed`` to a misspelt ``name``, or ``""``."""
     close = difflib.get_close_matches(name, allowed, n=2)

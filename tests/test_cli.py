@@ -46,6 +46,15 @@ def _error_lines(done) -> list[str]:
     (["scene.fluid.nuu=1e-6"], "scene.fluid.nuu: unknown setting; did you mean nu?"),
     (["kernel=peskin5"], "did you mean peskin4"),
     (["solver.workers=0"], "solver.workers=0: must be >= 1"),
+    # a misspelt group inside the key: the whole key as it should read, not Hydra's "append"
+    (["scene.domian.Nx=64"], "scene.domian.Nx: unknown setting; did you mean scene.domain.Nx? "
+                             "allowed in scene: "),
+    (["observers.snapshot.interval=0.03"], "did you mean observers.snapshots.interval?"),
+    (["duration.x=1"], "duration.x: duration is a setting, not a group of settings"),
+    # keys that were renamed name their replacement
+    (["output.snapshot_interval=0.03"], "output.snapshot_interval: this setting is now "
+                                        "observers.snapshots.interval"),
+    (["output.snapshots=1"], "the output.* settings are now observers.NAME.*"),
 ])
 def test_bad_input_is_one_line_exit_2_and_no_folder(tmp_path, args, text):
     done = _cli([*args, "hydra.run.dir=run"], tmp_path)
@@ -53,6 +62,16 @@ def test_bad_input_is_one_line_exit_2_and_no_folder(tmp_path, args, text):
     lines = _error_lines(done)
     assert len(lines) == 1 and text in lines[0] and "Traceback" not in done.stderr, lines
     assert not (tmp_path / "run").exists()
+
+
+def test_the_api_says_the_same_line_for_a_misspelt_or_renamed_key():
+    from framework.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"^scene.domian.Nx: unknown setting; did you mean "
+                                          r"scene.domain.Nx\?"):
+        framework.compose(["scene.domian.Nx=64"])
+    with pytest.raises(ConfigError, match="now observers.metrics.interval"):
+        framework.compose(["output.metrics_interval=0.01"])
 
 
 def test_a_bad_value_in_a_sweep_stops_it_before_any_job_runs(tmp_path):
