@@ -5,8 +5,8 @@ returns a mapping ``{name: implementation}``.  Collecting the mappings from ever
 registry list what is available and refuse duplicate names.  Third-party packages are found
 through the entry-point group ``biofilm_ib.plugins``.
 
-The family hooks are generated from the table in ``framework.families`` (one hook per family,
-named there), so that a family is declared once:
+Each family's hook is written out below (one per family of ``framework.families``, which names
+it; ``tests/test_registry.py`` checks that the two agree):
 
 =================================  ==================================================
 hook                               returns ``{name: class}`` of
@@ -29,8 +29,6 @@ from typing import Any
 
 import pluggy
 
-from framework.families import FAMILIES
-
 PROJECT = "biofilm_ib"
 ENTRY_POINT_GROUP = "biofilm_ib.plugins"
 
@@ -38,17 +36,53 @@ hookspec = pluggy.HookspecMarker(PROJECT)
 hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
-def _family_spec(hook: str, summary: str):
-    def spec() -> dict[str, Any]:
-        """Named implementations of one family."""
-
-    spec.__name__ = spec.__qualname__ = hook
-    spec.__doc__ = f"{summary[0].upper()}{summary[1:]}, as ``{{name: implementation}}``."
-    return hookspec(spec)
+@hookspec
+def biofilm_ib_fluid_solvers() -> dict[str, Any]:
+    """Fluid solvers (``framework.protocols.FluidSolver``), as ``{name: class}``: advance the
+    MAC velocity by one step.  Constructed as ``Solver(grid, fluid, **settings)``."""
 
 
-for _family in FAMILIES.values():
-    globals()[_family.hook] = _family_spec(_family.hook, _family.summary)
+@hookspec
+def biofilm_ib_kernels() -> dict[str, Any]:
+    """Regularised delta kernels (``framework.protocols.Kernel``), as ``{name: class}``:
+    ``phi(r)`` for spreading and interpolation.  Constructed as ``Kernel(**settings)``."""
+
+
+@hookspec
+def biofilm_ib_spring_laws() -> dict[str, Any]:
+    """Spring laws (``framework.protocols.SpringLaw``), as ``{name: class}``: link tension
+    from length, rest length and memory.  Constructed as ``Law(dim, network, **settings)``."""
+
+
+@hookspec
+def biofilm_ib_breakage_rules() -> dict[str, Any]:
+    """Breakage rules (``framework.protocols.BreakageRule``), as ``{name: class}``: which
+    intact links break.  Constructed as ``Rule(law, network, **settings)``."""
+
+
+@hookspec
+def biofilm_ib_integrators() -> dict[str, Any]:
+    """Time integrators (``framework.protocols.Integrator``), as ``{name: class}``: the order
+    of the step's phases.  Constructed as ``Integrator(**settings)``."""
+
+
+@hookspec
+def biofilm_ib_observers() -> dict[str, Any]:
+    """Observers (``framework.protocols.Observer``, base class ``framework.observers.Observer``),
+    as ``{name: class}``: watch a run on a schedule, add to the result file and the checkpoint.
+    Constructed as ``Observer(run, **settings)``."""
+
+
+@hookspec
+def biofilm_ib_bodies() -> dict[str, Any]:
+    """Body kinds (``framework.protocols.Body``), as ``{name: class}``: materialise their
+    particles, links and anchors.  Constructed as ``Body(context, **settings)``."""
+
+
+@hookspec
+def biofilm_ib_shapes() -> dict[str, Any]:
+    """Shapes (``framework.protocols.Shape``), as ``{name: class}``: regions of space a lattice
+    body fills.  Constructed as ``Shape(context, **settings)``."""
 
 
 @hookspec

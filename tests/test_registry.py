@@ -75,6 +75,25 @@ def test_every_family_of_the_table_has_its_hook_and_group():
     assert cfg.integrator.name == "midpoint" and set(cfg.observers) >= {"metrics", "figure"}
 
 
+def test_the_written_hookspecs_are_the_families_table():
+    """Each hook is a written function (found by grep and an IDE): exactly one per family of
+    the table plus the config-nodes hook, each a pluggy hookspec with a docstring naming its
+    family's protocol and the constructor's context arguments."""
+    import inspect
+
+    from framework import hookspecs
+    from framework.families import FAMILIES as TABLE
+
+    specs = {name for name, obj in vars(hookspecs).items() if inspect.isfunction(obj)
+             and hasattr(obj, f"{hookspecs.PROJECT}_spec")}
+    assert specs == {f.hook for f in TABLE.values()} | {"biofilm_ib_config_nodes"}
+    for family in TABLE.values():
+        doc = inspect.getdoc(getattr(hookspecs, family.hook))
+        assert family.protocol.__name__ in doc, family.hook
+        assert f"({', '.join([*family.context, '**settings'])})" in doc, family.hook
+        assert family.hook in inspect.getdoc(hookspecs), f"{family.hook} not in the table"
+
+
 class ScaledKernel:
     """Peskin's 4-point kernel on a stretched support: a kernel with a setting."""
 
