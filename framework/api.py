@@ -31,6 +31,7 @@ from framework.errors import ConfigError, OutputError
 from framework.families import CHOICE, FAMILIES, MANY
 from framework.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
 from framework.output import to_dataset, write_atomic
+from framework.protocols import member
 from framework.registry import Registry, default_registry
 from framework.schema import plugin_defaults
 from framework.simulation import Simulation, build, stop_between_steps
@@ -134,7 +135,7 @@ def describe(sim: Simulation) -> str:
         text += (f"; {net.n_particles} particles, {net.n_particle_links} links, "
                  f"{net.n_anchor_links} anchor links; kernel {spec.kernel.name}, spring "
                  f"{spec.spring.name}, breakage {spec.breakage.name}")
-        moduli = [getattr(g.law, "shear_modulus", None) for g in sim.mechanics.groups]
+        moduli = [member(g.law, "spring", "shear_modulus") for g in sim.mechanics.groups]
         if moduli and moduli[0] is not None:
             text += f"; network shear modulus {moduli[0]:.4g} Pa"
     return text
@@ -155,8 +156,8 @@ def config_yaml(cfg: DictConfig, registry: Registry | None = None) -> str:
     key = FAMILIES["observers"].name_key
     for name, settings in list(observers.items()):
         plugin = settings.get(key, name) if isinstance(settings, dict) else name
-        if plugin in registry.available()["observers"] and getattr(
-                registry.get("observers", plugin), "display_only", False):
+        if plugin in registry.available()["observers"] and member(
+                registry.get("observers", plugin), "observers", "display_only"):
             del observers[name]
     return OmegaConf.to_yaml(OmegaConf.create(container))
 
@@ -289,7 +290,7 @@ def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
                       "n_anchor_links": net.n_anchor_links, "d0": net.d0})
         laws = [g.law for g in sim.mechanics.groups]
         for key in ("kappa", "coefficient", "shear_modulus"):
-            values = [getattr(law, key, None) for law in laws]
+            values = [member(law, "spring", key) for law in laws]
             if all(v is not None for v in values):
                 attrs[f"spring_{key}"] = float(values[0]) if len(values) == 1 else [
                     float(v) for v in values]

@@ -112,7 +112,7 @@ class Guard:
     def stretched(self, length: np.ndarray, rest: np.ndarray, links: np.ndarray) -> None:
         """Warn once when links (``length`` of the links ``links``, ``rest`` of every link) are
         stretched past twice their rest length and past the kernel's support (fluid leaks)."""
-        support = getattr(self.sim.kernel, "support", None)
+        support = None if self.sim.kernel is None else self.sim.kernel.support
         if self.leak_warned or support is None or length.size == 0:
             return
         reach = support * self.sim.grid.h

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.grid import Grid
-from framework.protocols import Kernel
+from framework.protocols import Kernel, member
 
 
 @dataclass(frozen=True)
@@ -41,8 +41,9 @@ def _stencils(grid: Grid, kernel: Kernel, positions: np.ndarray) -> dict:
     s = kernel.support
     keys = [(d, o) for d in range(grid.dim) for o in (0.0, 0.5)]
     xi = np.stack([positions[:, d] / grid.h - o for d, o in keys])  # (keys, Np)
-    if hasattr(kernel, "weights"):  # the kernel's own fast path: (first node, weights)
-        base, phi = kernel.weights(xi)
+    weights = member(kernel, "kernel", "weights")
+    if weights is not None:  # the kernel's own fast path: (first node, weights)
+        base, phi = weights(xi)
         idx = base[..., None] + np.arange(s)  # (keys, Np, s)
     else:
         base = np.floor(xi - 0.5 * s).astype(np.int64) + 1

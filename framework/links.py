@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.network import Network
-from framework.protocols import BreakageRule, SpringLaw
+from framework.protocols import BreakageRule, SpringLaw, member
 from framework.state import LinkTable
 
 
@@ -36,7 +36,7 @@ class LinkGroup:
 
     @property
     def stateful(self) -> bool:
-        return hasattr(self.law, "initial_memory")
+        return member(self.law, "spring", "initial_memory") is not None
 
 
 class LinkMechanics:
@@ -126,12 +126,13 @@ class LinkMechanics:
         if not self.stateful:
             return
         for g, mask in self._select(links):
-            if not g.stateful or not hasattr(g.law, "commit"):
+            commit = member(g.law, "spring", "commit")
+            if not g.stateful or commit is None:
                 continue
             ids = links if mask is None else links[mask]
             sel_length = length if mask is None else length[mask]
             memory = {k: v[ids] for k, v in table.memory.items()}
-            rest, memory = g.law.commit(sel_length, table.rest[ids], memory, dt)
+            rest, memory = commit(sel_length, table.rest[ids], memory, dt)
             table.rest[ids] = rest
             for k, v in memory.items():
                 table.memory[k][ids] = v

@@ -1,5 +1,8 @@
 """The contracts each plugin family fulfils.  The core relies on these and nothing else.
 
+The members a plugin may leave out are declared in ``OPTIONAL`` with the default the core
+takes, and read through ``member(plugin, family, name)``.
+
 Units: SI throughout.  In 2D every extensive quantity is per metre of (suppressed) depth ``y``:
 a link tension is in N/m, an energy in J/m.  ``framework.families`` says how each family is
 constructed (the context arguments before the user's settings) and where its settings live.
@@ -47,10 +50,8 @@ class Kernel(Protocol):
         """Kernel values at distances ``r`` (in cells), vectorised over any array shape."""
         ...
 
-    # Optional fast path, used by the spreading operator when present:
-    #   weights(xi) -> (first, w): for positions xi (in cells) the index of the first stencil
-    #   node, floor(xi - support/2) + 1, and the `support` weights phi(xi - first - j) in the
-    #   last axis.  tests/test_kernels.py holds it equal to phi.
+    # Optional: weights(xi), a fast path (OPTIONAL["kernel"]); tests/test_kernels.py holds it
+    # equal to phi.
 
 
 class FluidSolver(Protocol):
@@ -170,5 +171,68 @@ class Shape(Protocol):
         ...
 
 
-__all__ = ["Body", "BreakageRule", "FluidProperties", "FluidSolver", "Integrator", "Kernel",
-           "Observer", "Shape", "SpringLaw"]
+@dataclass(frozen=True)
+class OptionalMember:
+    """A member a plugin of a family may provide: what the core takes when it does not."""
+
+    default: Any
+    doc: str
+
+
+#: The optional members of each family's contract, with the default the core takes for a
+#: plugin without them.  The core reads them through ``member`` only.
+OPTIONAL: dict[str, dict[str, OptionalMember]] = {
+    "kernel": {
+        "weights": OptionalMember(None, "weights(xi) -> (first, w): a fast path for the "
+                                  "spreading operator. For positions xi (in cells), the index "
+                                  "of the first stencil node, floor(xi - support/2) + 1, and "
+                                  "the `support` weights phi(xi - first - j) in the last axis; "
+                                  "None: phi is evaluated on the stencil"),
+    },
+    "solver": {
+        "viscous_drag": OptionalMember(0.0, "how much of the fluid's drag damps the links' "
+                                       "grid-scale modes in dt: auto's stiffness bound: 1 for "
+                                       "a backward-Euler viscous step, 0 for one that does not "
+                                       "damp them (measured in studies/stability)"),
+    },
+    "spring": {
+        "initial_memory": OptionalMember(None, "initial_memory(length, rest) -> {name: array}: "
+                                         "the law's per-link state; None: a stateless law, "
+                                         "called as tension(length, rest)"),
+        "commit": OptionalMember(None, "commit(length, rest, memory, dt) -> (rest, memory): "
+                                 "advance the per-link state once a step; None: nothing to "
+                                 "commit"),
+        "kappa": OptionalMember(None, "link stiffness (Pa in 2D, N m-1 in 3D), recorded as "
+                                "the result's spring_kappa"),
+        "coefficient": OptionalMember(None, "the measured network constant C, recorded as "
+                                      "spring_coefficient"),
+        "shear_modulus": OptionalMember(None, "the network's shear modulus G (Pa), logged and "
+                                        "recorded as spring_shear_modulus"),
+    },
+    "integrator": {
+        "stiff_step_factor": OptionalMember(1.0, "its largest stable step on stiff links "
+                                            "relative to euler's (measured in "
+                                            "studies/stability), used by dt: auto"),
+    },
+    "body": {
+        "closed_curve": OptionalMember(False, "True for a body whose points lie in order along "
+                                       "a closed curve (a membrane): the membrane observer "
+                                       "measures its shape"),
+    },
+    "observers": {
+        "display_only": OptionalMember(False, "True for an observer that only displays (adds "
+                                       "nothing to the result or the checkpoint): its settings "
+                                       "are not part of a run's identity"),
+    },
+}
+
+
+def member(plugin: Any, family: str, name: str) -> Any:
+    """The optional member ``name`` of a plugin (an instance or its class) of ``family``: its
+    own, or the default the family's contract declares (``OPTIONAL``)."""
+    declared = OPTIONAL[family][name]
+    return getattr(plugin, name, declared.default)
+
+
+__all__ = ["OPTIONAL", "Body", "BreakageRule", "FluidProperties", "FluidSolver", "Integrator",
+           "Kernel", "Observer", "OptionalMember", "Shape", "SpringLaw", "member"]

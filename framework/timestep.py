@@ -37,6 +37,7 @@ import numpy as np
 
 from framework.errors import ConfigWarning
 from framework.network import link_geometry
+from framework.protocols import member
 
 if TYPE_CHECKING:
     from framework.config import RunSpec
@@ -148,8 +149,8 @@ def links_bound(sim: Simulation) -> float:
     if sim.network is None:
         return math.inf
     fluid, grid = sim.spec.fluid, sim.grid
-    drag = float(getattr(sim.solver, "viscous_drag", 0.0))
-    factor = float(getattr(sim.integrator, "stiff_step_factor", 1.0))
+    drag = float(member(sim.solver, "solver", "viscous_drag"))
+    factor = float(member(sim.integrator, "integrator", "stiff_step_factor"))
     return factor * stiffness_bound(stiffness_load(sim), fluid.rho * fluid.nu, fluid.rho,
                                     grid.h, grid.dim, grid.lengths[-1], drag)
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from framework.hookspecs import hookimpl
 from framework.observers import Observer, RunContext
+from framework.protocols import member
 from framework.simulation import Simulation
 
 
@@ -24,6 +25,9 @@ def polygon_area(points: np.ndarray) -> float:
 
 
 class MembraneShape(Observer):
+    """Per closed-curve body, the series ``NAME_area`` (shoelace formula, m^2) and
+    ``NAME_semi_axis_x``, ``NAME_semi_axis_z`` (half its extent along x and z, m)."""
+
     name = "membrane"
 
     def __init__(self, run: RunContext):
@@ -31,7 +35,7 @@ class MembraneShape(Observer):
         self.curves = {}
         if sim.network is not None and sim.grid.dim == 2:
             for b, body in enumerate(sim.spec.bodies):
-                if getattr(body.body, "closed_curve", False):
+                if member(body.body, "body", "closed_curve"):
                     self.curves[body.body.name] = np.flatnonzero(sim.network.body == b)
         self.series_attrs = {}
         for name in self.curves:
