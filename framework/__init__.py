@@ -4,16 +4,48 @@ The core knows no concrete solver, kernel or law: those are plugins found throug
 ``framework.registry``.  The Python API is ``compose(overrides)``, ``check(cfg)`` (everything a
 run would refuse, without running), ``run(cfg, outdir)``, ``make_simulation(cfg)``, and for
 sweeps ``collect(sweep_dir)`` and ``to_frame(ds)``.
+
+The package is lazy: these names are imported on first use (module ``__getattr__``), so that
+importing a leaf module (``framework.grid``, ``framework.protocols``) does not import Hydra,
+xarray and pandas.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-try:
-    __version__ = version("biofilm-ib")
-except PackageNotFoundError:  # running from a checkout that is not installed
-    __version__ = "0.0.0+unknown"
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from framework.api import check, compose, make_simulation, run  # noqa: E402
-from framework.collect import collect, to_frame  # noqa: E402
+#: the API's names and the module each comes from
+_API = {"check": "framework.api", "compose": "framework.api",
+        "make_simulation": "framework.api", "run": "framework.api",
+        "collect": "framework.collect", "to_frame": "framework.collect"}
 
 __all__ = ["__version__", "check", "collect", "compose", "make_simulation", "run", "to_frame"]
+
+if TYPE_CHECKING:
+    from framework.api import check, compose, make_simulation, run
+    from framework.collect import collect, to_frame
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("biofilm-ib")
+    except PackageNotFoundError:  # running from a checkout that is not installed
+        return "0.0.0+unknown"
+
+
+def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        globals()[name] = value = _version()
+        return value
+    if name in _API:
+        value = getattr(importlib.import_module(_API[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'framework' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_API, "__version__"})

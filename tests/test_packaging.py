@@ -35,3 +35,22 @@ def test_every_source_and_config_folder_is_a_listed_package():
 def test_the_configs_are_found_through_the_package():
     assert Path(framework.api.CONFIG_DIR, "config.yaml").is_file()
     assert Path(framework.api.CONFIG_DIR).resolve() == (ROOT / "configs").resolve()
+
+
+def test_importing_a_leaf_module_does_not_import_hydra_xarray_or_pandas():
+    """The package's __init__ is lazy: the API's names are imported on first use, so a plugin
+    or a script that needs the grid does not pay for the whole stack."""
+    import subprocess
+    import sys
+
+    code = ("import sys, framework.grid, framework.protocols; "
+            "print(sorted(m for m in ('hydra', 'xarray', 'pandas', 'omegaconf') "
+            "if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+    api = subprocess.run([sys.executable, "-c", "import framework; print(callable("
+                          "framework.compose), framework.__version__ != '')"],
+                         capture_output=True, text=True, timeout=60)
+    assert api.stdout.split() == ["True", "True"], api.stderr
