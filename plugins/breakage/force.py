@@ -21,6 +21,11 @@ from framework.protocols import SpringLaw
 
 
 class ForceBreakage:
+    """A link breaks, permanently, once ``|T| > F_max`` (Hammond et al. 2014).
+
+    ``F_max`` in N (3D) or N/m (2D), or given as the tension of a ``d0`` link at ``strain``.
+    """
+
     breaks_links = True
 
     def __init__(self, law: SpringLaw, network: NetworkParams,

@@ -10,6 +10,8 @@ from framework.protocols import SpringLaw
 
 
 class NoBreakage:
+    """Links never break (``breaks_links = False``: the time loop skips breakage work)."""
+
     breaks_links = False
 
     def __init__(self, law: SpringLaw, network: NetworkParams):

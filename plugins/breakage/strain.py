@@ -18,6 +18,11 @@ from framework.protocols import SpringLaw
 
 
 class StrainBreakage:
+    """A link breaks, permanently, once ``l > factor * r`` (the paper: ``factor = 2``).
+
+    ``r`` is the rest length at t = 0 (``use_initial_rest``) or the current one.
+    """
+
     breaks_links = True
 
     def __init__(self, law: SpringLaw, network: NetworkParams,

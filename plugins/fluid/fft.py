@@ -56,14 +56,17 @@ CACHED_STEP_SIZES = 8
 
 
 class FFTSolver:
-    #: the first-order step's backward-Euler viscosity damps a stiff network's grid-scale modes
-    #: (framework.timestep.links_bound)
-    viscous_drag = 1.0
     """Transform-diagonalised fluid solver for channels and periodic boxes (2D and 3D).
 
+    ``step``: backward-Euler viscosity and Chorin's projection, solved exactly (first order);
+    ``centred_step``: Crank-Nicolson, Adams-Bashforth, incremental pressure (second order).
     ``workers``: scipy.fft threads (1 is fastest on 2 cores below ~1e5 cells, and right when
     sweeps run several processes).
     """
+
+    #: the first-order step's backward-Euler viscosity damps a stiff network's grid-scale modes
+    #: (framework.timestep.links_bound)
+    viscous_drag = 1.0
 
     def __init__(self, grid: Grid, fluid: FluidProperties,
                  workers: Annotated[int, Doc("", "scipy.fft threads")] = 1):

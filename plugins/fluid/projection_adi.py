@@ -203,16 +203,20 @@ class _Sweeps:
 
 
 class ProjectionADISolver:
-    #: Crank-Nicolson-like viscosity does not damp a stiff network's grid-scale modes: the
-    #: links' step bound is the inertial one (framework.timestep.links_bound; studies/stability)
-    viscous_drag = 0.0
     """Chorin projection with ADI viscosity: Peaceman-Rachford (2D), Douglas-Gunn (3D).
 
+    ``step``: explicit Euler forcing and advection, non-incremental projection (first order);
+    ``centred_step``: the same sweeps with the force at ``t + dt/2``, Adams-Bashforth advection
+    and an incremental pressure correction (second order).
     Channels (periodic in x [and y], no-slip floor, ceiling at ``U(t)``) and periodic boxes.
     The line solves are factorised once per step size and kept for the few a run uses.
     ``workers``: scipy.fft threads for the pressure solve (1: fastest on 2 cores up to ~10^5
     cells, and right when sweeps run several processes).
     """
+
+    #: Crank-Nicolson-like viscosity does not damp a stiff network's grid-scale modes: the
+    #: links' step bound is the inertial one (framework.timestep.links_bound; studies/stability)
+    viscous_drag = 0.0
 
     def __init__(self, grid: Grid, fluid: FluidProperties,
                  workers: Annotated[int, Doc("", "scipy.fft threads for the pressure solve")] = 1):

@@ -22,6 +22,12 @@ NO_LINKS = np.zeros(0, dtype=np.int64)
 
 
 class Euler:
+    """The paper's first-order IB step (explicit Euler for the particles, order 1).
+
+    ``X^{n+1} = X^n + dt J(X^n) u^n``; the link forces at ``X^{n+1}`` are spread and drive the
+    solver's first-order fluid step ``u^n -> u^{n+1}``.
+    """
+
     order = 1
     #: the reference of the links' step bound (framework.timestep.links_bound)
     stiff_step_factor = 1.0

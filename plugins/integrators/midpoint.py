@@ -36,6 +36,12 @@ MEMORY = "particle_velocity"  # U^{n-1/2}, in State.integrator
 
 
 class Midpoint:
+    """A formally second-order IB step: midpoint rule for the particles (order 2).
+
+    The force at ``X^{n+1/2} = X^n + dt/2 U^{n-1/2}`` drives the solver's time-centred fluid
+    step; ``X^{n+1} = X^n + dt J(X^{n+1/2}) (u^n + u^{n+1}) / 2``.
+    """
+
     order = 2
     #: its largest stable step against euler's, measured with fft over stiffness and density
     #: (0.39 to 0.55; studies/stability): the links' step bound takes the smallest

@@ -14,6 +14,11 @@ from framework.hookspecs import hookimpl
 
 
 class Peskin3:
+    """The 3-point regularised delta kernel ``phi(r)`` of Roma, Peskin & Berger (1999).
+
+    ``r`` is the distance in grid cells; the support is 3 cells, ``sum phi = 1``, first moment 0.
+    """
+
     name = "peskin3"
     support = 3
 

@@ -14,6 +14,11 @@ from framework.hookspecs import hookimpl
 
 
 class Peskin4:
+    """Peskin's 4-point regularised delta kernel ``phi(r)`` (Peskin 2002; the paper's eq. 5).
+
+    ``r`` is the distance in grid cells; the support is 4 cells, ``sum phi = 1``, first moment 0.
+    """
+
     name = "peskin4"
     support = 4
 

@@ -59,6 +59,11 @@ class _KeepOrSave(Schedule):
 
 
 class Checkpoint(Observer):
+    """Writes ``checkpoint.npz`` every ``interval`` s of simulated and ``wall_interval`` s of
+    wall-clock time and on interruption; keeps in-memory copies every ``keep_every`` steps so
+    that a run the guard stops as unstable is saved from before the instability grew.
+    """
+
     name = "checkpoint"
     order = 20  # after every other observer has recorded the step
 

@@ -46,6 +46,11 @@ BODY_DETACHED = 0.9
 
 
 class Detachment(Observer):
+    """The detachment event log (pieces that lost their path to the floor or split off a free
+    body: erosion or sloughing by ``erosion_size``) and the series ``fragments``,
+    ``detached_fraction`` and the anchors' force on the floor (N/m in 2D, N in 3D).
+    """
+
     name = "detachment"
 
     def __init__(self, run: RunContext,

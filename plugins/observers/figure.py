@@ -26,6 +26,8 @@ log = logging.getLogger(__name__)
 
 
 class Figure(Observer):
+    """Draws ``figure.png`` of the final state in the run folder once the result is written."""
+
     name = "figure"
     display_only = True
 

@@ -57,6 +57,10 @@ def per_depth_units(units: str, dim: int) -> str:
 
 
 class Metrics(Observer):
+    """The run's time series on one ``time`` axis (s): links, energies (J/m in 2D, J in 3D),
+    flow, the walls' shear stresses (Pa), and every other observer's series.
+    """
+
     name = "metrics"
     order = 10  # after the observers whose series it samples
     series_attrs = SERIES_ATTRS

@@ -21,6 +21,8 @@ UPDATES = 500
 
 
 class Progress(Observer):
+    """A tqdm progress bar of simulated time, step rate and broken links (off without a tty)."""
+
     name = "progress"
     display_only = True
 

@@ -28,6 +28,11 @@ PRECISIONS = {"double": np.float64, "single": np.float32}
 
 
 class Snapshots(Observer):
+    """Snapshots of the cell-centred velocity (m/s), particle positions (m), intact links and
+    attachment, optionally the force density (N/m^3): at t = 0, every ``interval`` s, at
+    ``times`` and at the end.
+    """
+
     name = "snapshots"
 
     def __init__(self, run: RunContext,

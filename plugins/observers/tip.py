@@ -22,6 +22,10 @@ from framework.simulation import Simulation
 
 
 class Tip(Observer):
+    """The mean displacement (m) of a tall body's ``top`` highest particles from their initial
+    positions, and the elastic energy its intact links store (J/m in 2D, J in 3D).
+    """
+
     name = "tip"
 
     def __init__(self, run: RunContext,

@@ -12,6 +12,8 @@ from framework.network import BuildContext
 
 
 class Disk:
+    """A disk (2D) or ball (3D, also registered as ``sphere``): ``|x - center| <= radius`` (m)."""
+
     def __init__(self, context: BuildContext,
                  center: Annotated[list[float], Doc("m", "centre, one number per axis")],
                  radius: Annotated[float, Doc("m", "radius")]):

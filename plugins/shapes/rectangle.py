@@ -12,6 +12,8 @@ from framework.network import BuildContext
 
 
 class Rectangle:
+    """An axis-aligned box, ``lower <= x <= upper`` per coordinate (m; 2D or 3D)."""
+
     def __init__(self, context: BuildContext,
                  lower: Annotated[list[float], Doc("m", "lower corner, one number per axis")],
                  upper: Annotated[list[float], Doc("m", "upper corner")]):

@@ -68,6 +68,10 @@ def read_binary(name: str, where: str) -> np.ndarray:
 
 
 class Silhouette:
+    """A 3D body carved from two binary PNG views (front along y, side along x) scaled to the
+    box ``lower``..``upper`` (m): a point is inside when both views are dark there.
+    """
+
     def __init__(self, context: BuildContext,
                  front: Annotated[str, Doc("", "PNG of the body seen along y: columns x, rows "
                                                "z (black is the body)")],

@@ -12,6 +12,8 @@ from framework.network import BuildContext
 
 
 class Union:
+    """One body made of several shapes (``parts``): a point is inside when any part holds it."""
+
     def __init__(self, context: BuildContext,
                  parts: Annotated[dict, Doc("", "the shapes by name: {NAME: {kind: SHAPE, "
                                                 "...}}")]):

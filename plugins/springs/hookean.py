@@ -29,6 +29,12 @@ CALIBRATED_LATTICES = ("hexagonal",)
 
 
 class Hookean:
+    """Linear springs, the paper's eq. (7): tension ``T = kappa (l - r)`` (N in 3D, N/m in 2D).
+
+    ``kappa`` comes from the network's shear modulus ``G`` (Pa, through the measured
+    calibration), the paper's ``k_over_d0`` (Pa) or its raw ``k`` (kg/s^2).
+    """
+
     def __init__(self, dim: int, network: NetworkParams,
                  G: Annotated[float | None, Doc("Pa", "shear modulus of the network (through "
                                                       "the measured calibration)")] = 1.0,

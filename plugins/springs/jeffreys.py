@@ -51,6 +51,12 @@ def relaxation_weights(elapsed: float, relaxation_time: float) -> tuple[float, f
 
 
 class Jeffreys:
+    """A viscoelastic link after Jeffreys (1929): tension ``T = kappa (l - r) + c dl/dt`` (N in
+    3D, N/m in 2D), the rest length relaxing as ``dr/dt = (l - r) / lambda``.  ``kappa``, ``c``
+    come from ``G`` (Pa) and ``viscosity`` (Pa s; 0: a Maxwell link), ``lambda`` is
+    ``relaxation_time`` (s).
+    """
+
     def __init__(self, dim: int, network: NetworkParams,
                  G: Annotated[float, Doc("Pa", "shear modulus of the network")] = 1.0,
                  relaxation_time: Annotated[float, Doc("s", "lambda: the rest length relaxes "
