@@ -13,6 +13,8 @@ xarray and pandas.
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import TYPE_CHECKING, Any
 
 #: the API's names and the module each comes from
@@ -45,6 +47,19 @@ def __getattr__(name: str) -> Any:
         globals()[name] = value
         return value
     raise AttributeError(f"module 'framework' has no attribute {name!r}")
+
+
+class _Package(types.ModuleType):
+    """This package, whose attribute ``collect`` is the function even once the submodule of the
+    same name is imported (the import system binds a submodule to its parent's attribute)."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _API and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 
 def __dir__() -> list[str]:

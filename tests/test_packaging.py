@@ -54,3 +54,9 @@ def test_importing_a_leaf_module_does_not_import_hydra_xarray_or_pandas():
                           "framework.compose), framework.__version__ != '')"],
                          capture_output=True, text=True, timeout=60)
     assert api.stdout.split() == ["True", "True"], api.stderr
+    # the submodule framework.collect, once imported, does not hide the function collect
+    clash = subprocess.run([sys.executable, "-c", "import framework.collect, framework; "
+                            "from framework.collect import to_frame; "
+                            "print(callable(framework.collect), framework.to_frame is to_frame)"],
+                           capture_output=True, text=True, timeout=60)
+    assert clash.stdout.split() == ["True", "True"], clash.stderr
