@@ -53,9 +53,19 @@ COMPLETE, INCOMPLETE, FAILED, MISSING = "complete", "incomplete", "failed", "mis
 #: the global attribute ``biofilm_ib_file`` of a collected sweep (a run's result is "result")
 SWEEP_KIND = "sweep"
 #: numeric result attributes kept per run
-RUN_ATTRIBUTES = ("wall_clock_seconds", "steps", "end_time", "seed", "n_particles",
-                  "n_particle_links", "n_anchor_links", "initially_attached_particles",
-                  "spring_shear_modulus", "resumed")
+#: numeric result attributes kept per run: name -> (units, long_name)
+RUN_ATTRIBUTES = {
+    "wall_clock_seconds": ("s", "wall-clock time of the run, summed over resumed parts"),
+    "steps": ("1", "number of time steps taken"),
+    "end_time": ("s", "simulated time the run reached"),
+    "seed": ("1", "seed of the network perturbation"),
+    "n_particles": ("1", "number of particles"),
+    "n_particle_links": ("1", "number of links between two particles"),
+    "n_anchor_links": ("1", "number of links from a particle to a floor anchor"),
+    "initially_attached_particles": ("1", "particles with a path to the floor at t = 0"),
+    "spring_shear_modulus": ("Pa", "shear modulus of the network"),
+    "resumed": ("1", "times the run was continued from a checkpoint"),
+}
 #: the per-piece record of the step a run took (``framework.output.time_step_table``)
 TIME_STEP = ("time_step", "time_step_start", "time_step_bound")
 
@@ -163,10 +173,10 @@ def _kept(ds: xr.Dataset) -> xr.Dataset:
         times = out["time"]
         out = out.drop_vars("time").rename_dims(time="sample")
         out["time"] = ("sample", times.values, times.attrs)
-    for key in RUN_ATTRIBUTES:
+    for key, (units, long_name) in RUN_ATTRIBUTES.items():
         value = ds.attrs.get(key)
         if isinstance(value, (int, float, np.integer, np.floating)):
-            out[key] = ((), float(value))
+            out[key] = ((), float(value), {"units": units, "long_name": long_name})
     return out
 
 
@@ -286,7 +296,8 @@ def collect(path: str | os.PathLike, times: np.ndarray | None = None) -> xr.Data
     data = _stacked(parts)
     if times is not None and "time" in data:
         data = _interpolated(data, times)
-    coords: dict[str, Any] = {"run": ("run", np.array(runs))}
+    coords: dict[str, Any] = {"run": ("run", np.array(runs),
+                                      {"long_name": "job number in the sweep folder"})}
     settings = [sweeps.values(o) for o in jobs.values()]
     for key in keys:
         coords[key] = ("run", _typed([s.get(key) for s in settings]),

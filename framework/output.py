@@ -25,13 +25,16 @@ def network_table(sim: Simulation) -> xr.Dataset:
     net = sim.network
     if net is None:
         return xr.Dataset()
-    coords = {"particle": ("particle", np.arange(net.n_particles)),
-              "axis": ("axis", list(sim.grid.axis_names)),
-              "link": ("link", np.arange(net.n_all_links))}
+    coords = {"particle": ("particle", np.arange(net.n_particles),
+                           {"long_name": "particle index"}),
+              "axis": ("axis", list(sim.grid.axis_names),
+                       {"long_name": "component of a vector: x, (y,) z"}),
+              "link": ("link", np.arange(net.n_all_links),
+                       {"long_name": "link index: the particle links, then the anchor links"})}
     data = {
         "particle_body": ("particle", net.body.astype(np.int32),
                           {"long_name": "body index of each particle",
-                           "flag_values": np.arange(len(net.body_names)),
+                           "flag_values": np.arange(len(net.body_names), dtype=np.int32),
                            "flag_meanings": " ".join(net.body_names)}),
         "link_start": ("link", net.link_i, {"long_name": "particle index at the start of "
                                                          "each link"}),
@@ -86,10 +89,13 @@ def to_dataset(sim: Simulation, attrs: dict) -> xr.Dataset:
 
 def encode(ds: xr.Dataset) -> memoryview:
     """The netCDF-4 bytes of ``ds``; every array of more than one dimension (the snapshots, the
-    link table) compressed."""
+    link table) compressed, and the coordinate variables without a ``_FillValue`` (CF 2.5.1)."""
     encoding = {name: {"zlib": True, "complevel": 4, "shuffle": True}
                 for name, var in ds.variables.items()
                 if var.ndim >= 2 and var.dtype.kind in "biuf"}
+    for name in ds.dims:  # CF: a coordinate variable has no missing values, so no _FillValue
+        if name in ds.variables and ds[name].dims == (name,) and ds[name].dtype.kind == "f":
+            encoding.setdefault(name, {})["_FillValue"] = None
     return ds.to_netcdf(engine="netcdf4", encoding=encoding)
 
 
