@@ -7,7 +7,6 @@ let the observers finish (figure, checkpoint clean-up).
 
 from __future__ import annotations
 
-import difflib
 import importlib.resources
 import logging
 import os
@@ -26,11 +25,12 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from framework import checkpoint, sweeps
-from framework.config import PluginChoice, RunSpec, renamed, resolve
+from framework.config import PluginChoice, RunSpec, did_you_mean, renamed, resolve
 from framework.errors import ConfigError, OutputError
 from framework.families import CHOICE, FAMILIES, MANY
+from framework.files import ERROR_NAME, RESULT_NAME, write_bytes_atomic
 from framework.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
-from framework.output import to_dataset, write_atomic
+from framework.output import encode, to_dataset
 from framework.protocols import member
 from framework.registry import Registry, default_registry
 from framework.schema import plugin_defaults
@@ -49,9 +49,6 @@ def _config_dir() -> str:
 
 
 CONFIG_DIR = _config_dir()
-RESULT_NAME = "result.nc"
-#: what a failed attempt leaves in its run folder: the error's class and message
-ERROR_NAME = "error.txt"
 
 
 def register_plugin_configs(registry: Registry) -> None:
@@ -106,11 +103,10 @@ def unknown_key(key: str, overrides: list[str]) -> str | None:
             return f"{key}: {where} is a setting, not a group of settings"
         if part not in node:
             allowed = [str(k) for k in node]
-            close = difflib.get_close_matches(part, allowed, n=2)
             leaf = depth == len(parts) - 1
-            if not leaf:  # the whole key as it should read
-                close = [".".join([*parts[:depth], c, *parts[depth + 1:]]) for c in close]
-            hint = f"did you mean {' or '.join(close)}? " if close else ""
+            head = "".join(f"{p}." for p in parts[:depth])
+            tail = "".join(f".{p}" for p in parts[depth + 1:])
+            hint = did_you_mean(part, allowed, str if leaf else f"{head}{{}}{tail}".format)
             level = "here" if leaf else f"in {where or 'the top level'}"
             return f"{key}: unknown setting; {hint}allowed {level}: {', '.join(allowed)}"
         node = node[part]
@@ -153,10 +149,10 @@ def config_yaml(cfg: DictConfig, registry: Registry | None = None) -> str:
     container = OmegaConf.to_container(cfg, resolve=True)
     container.pop("resume", None)
     observers = container.get("observers") or {}
-    key = FAMILIES["observers"].name_key
+    key, known = FAMILIES["observers"].name_key, registry.available()["observers"]
     for name, settings in list(observers.items()):
         plugin = settings.get(key, name) if isinstance(settings, dict) else name
-        if plugin in registry.available()["observers"] and member(
+        if plugin in known and member(
                 registry.get("observers", plugin), "observers", "display_only"):
             del observers[name]
     return OmegaConf.to_yaml(OmegaConf.create(container))
@@ -322,15 +318,15 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
         if outdir is None:
             raise ConfigError("resume=true: needs the run folder (outdir) of the run to resume")
         found = _result_config(outdir / RESULT_NAME)
-        if not checkpoint.paths(outdir) and found == (1, context.config_text):
-            log.info("resume=true: %s already holds the complete result", outdir)
-            with xr.open_dataset(outdir / RESULT_NAME) as ds:
-                return ds.load()
-        if not checkpoint.paths(outdir) and found is not None and found[1] != \
-                context.config_text:
-            raise ConfigError(f"resume=true: {outdir} holds the result of a run with another "
-                              f"config and no checkpoint; resume with that run's overrides, or "
-                              f"drop resume=true to replace it")
+        if found is not None and not checkpoint.paths(outdir):
+            if found == (1, context.config_text):
+                log.info("resume=true: %s already holds the complete result", outdir)
+                with xr.open_dataset(outdir / RESULT_NAME) as ds:
+                    return ds.load()
+            if found[1] != context.config_text:
+                raise ConfigError(f"resume=true: {outdir} holds the result of a run with "
+                                  f"another config and no checkpoint; resume with that run's "
+                                  f"overrides, or drop resume=true to replace it")
         _resume(sim, context)
     if outdir is not None:
         begin_attempt(outdir, context.config_text)
@@ -346,13 +342,14 @@ def _write_result(ds: xr.Dataset, outdir: Path) -> Path:
     """``outdir/result.nc``; if it cannot be written, the result is saved in the system's
     temporary folder instead, and the ``OutputError`` says where, and where the last
     checkpoint is."""
+    data = encode(ds)
     try:
-        return write_atomic(ds, outdir / RESULT_NAME)
+        return write_bytes_atomic(data, outdir / RESULT_NAME, "result")
     except OutputError as exc:
         spare = Path(tempfile.gettempdir()) / f"biofilm-ib-{time.strftime('%Y%m%d-%H%M%S')}-" \
             f"{os.getpid()}-{RESULT_NAME}"
         try:
-            kept = f"; the result is saved instead as {write_atomic(ds, spare)}"
+            kept = f"; the result is saved instead as {write_bytes_atomic(data, spare, 'result')}"
         except OutputError as again:
             kept = f"; it could not be saved elsewhere either ({again.reason} in {spare.parent})"
         found = checkpoint.paths(outdir)

@@ -15,7 +15,7 @@ the positions and are rebuilt identically.
 
 from __future__ import annotations
 
-import contextlib
+import io
 import json
 import logging
 import os
@@ -27,7 +27,7 @@ import numpy as np
 import yaml
 
 from framework.errors import ConfigError, OutputError
-from framework.files import free_space, size_text
+from framework.files import write_bytes_atomic
 from framework.state import decode, encode
 
 if TYPE_CHECKING:
@@ -58,32 +58,20 @@ def save(path: str | os.PathLike, sim: Simulation, run: RunContext) -> Path:
 
 
 def write(path: str | os.PathLike, tree: dict) -> Path:
-    """Write a checkpoint ``tree`` (``tree(sim, run)``) atomically."""
+    """Write a checkpoint ``tree`` (``tree(sim, run)``) atomically, the one it replaces kept as
+    ``checkpoint.previous.npz``; a write that fails says which checkpoint is left."""
     description, arrays = encode(tree)
     arrays[DESCRIPTION] = np.frombuffer(json.dumps(description).encode(), dtype=np.uint8)
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp.npz")
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
     try:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        if path.exists():
-            os.replace(path, path.with_name(PREVIOUS_NAME))
-        os.replace(tmp, path)
-    except OSError as exc:
-        reason = exc.strerror or type(exc).__name__
+        return write_bytes_atomic(buffer.getbuffer(), path, "checkpoint",
+                                  previous=path.with_name(PREVIOUS_NAME))
+    except OutputError as exc:
         kept = [p for p in (path, path.with_name(PREVIOUS_NAME)) if p.exists()]
         left = f"; the last checkpoint is {kept[0]}" if kept else "; no earlier checkpoint"
-        size = size_text(sum(a.nbytes for a in arrays.values()))
-        raise OutputError(f"could not write the checkpoint {path}: {reason} (it needs about "
-                          f"{size}{free_space(path.parent)}){left}", path=path,
-                          reason=reason) from None
-    finally:
-        with contextlib.suppress(OSError):
-            if tmp.exists():
-                tmp.unlink()
-    return path
+        raise OutputError(f"{exc}{left}", path=exc.path, reason=exc.reason) from None
 
 
 def paths(outdir: str | os.PathLike) -> list[Path]:

@@ -27,6 +27,7 @@ import signal
 import sys
 import traceback
 import warnings
+from collections import Counter
 from pathlib import Path
 
 import hydra
@@ -189,9 +190,9 @@ def _summary(ds, outdir: Path) -> str:
             f"{detached:.3g}; {where}")
 
 
-def failure(exc: BaseException) -> tuple[int, str]:
-    """The exit status and the one-line name of a run's failure."""
-    return FAILURES.get(type(exc).__name__, (1, "error"))
+def failure(error_class: str) -> tuple[int, str]:
+    """The exit status and the one-line name of a run's failure, by the error's class name."""
+    return FAILURES.get(error_class, (1, "error"))
 
 
 def _record_failure(outdir: Path, exc: BaseException) -> str:
@@ -210,7 +211,7 @@ def _record_failure(outdir: Path, exc: BaseException) -> str:
 
 def _job_failed(hc, outdir: Path, exc: BaseException) -> None:
     """A sweep job's failure: ``error.txt`` and one line; the sweep goes on."""
-    status, kind = failure(exc)
+    status, kind = failure(type(exc).__name__)
     where = _record_failure(outdir, exc)
     overrides = " ".join(hc.overrides.task)
     message = getattr(exc, "detail", None) or str(exc)
@@ -244,7 +245,7 @@ def _task(cfg: DictConfig) -> None:
         if sweeping:
             _job_failed(hc, outdir, exc)
             return
-        status, kind = failure(exc)
+        status, kind = failure(type(exc).__name__)
         _record_failure(outdir, exc)
         if status == 1:  # not one of ours: the traceback is the report
             raise
@@ -286,16 +287,15 @@ class SweepReport(Callback):
             return
         overrides, _ = jobs_of(sweep_dir)
         for number, v in {**failed, **other}.items():
-            what = _kind_name(FAILURES.get(v.error_class, (1, ""))[0]) \
-                if v.status == "failed" else v.status
+            what = failure(v.error_class)[1] if v.status == "failed" else v.status
             where = sweep_dir / str(number) / (api.ERROR_NAME if v.status == "failed" else "")
             print(f"{PROGRAM}: job {number} ({' '.join(overrides.get(number, []))}): {what}; "
                   f"{where}", file=sys.stderr)
-        statuses = [FAILURES.get(v.error_class, (1, ""))[0] for v in failed.values()]
+        counts = Counter(failure(v.error_class) for v in failed.values())
+        statuses = [status for status, _ in counts]
         worst = min(statuses, key=SEVERITY.index) if statuses else 1
-        kinds = ", ".join(f"{statuses.count(s)} {name}{'s' if statuses.count(s) > 1 else ''}"
-                          for s, name in ((s, _kind_name(s)) for s in SEVERITY)
-                          if statuses.count(s))
+        kinds = ", ".join(f"{n} {kind}{'s' if n > 1 else ''}" for (_, kind), n in
+                          sorted(counts.items(), key=lambda item: SEVERITY.index(item[0][0])))
         left = f", {len(other)} incomplete or missing" if other else ""
         advice = ("re-run the same multirun into the same hydra.sweep.dir: complete jobs are "
                   "skipped, the others run again (an interrupted one resumes)")
@@ -305,10 +305,6 @@ class SweepReport(Callback):
         print(f"{PROGRAM}: {len(failed)} of {len(verdicts)} jobs failed"
               f"{f' ({kinds})' if kinds else ''}{left}; {advice}", file=sys.stderr)
         SweepReport.status = worst
-
-
-def _kind_name(status: int) -> str:
-    return {code: name for code, name in FAILURES.values()}.get(status, "error")
 
 
 _hydra_main = hydra.main(config_path=api.CONFIG_DIR, config_name="config",

@@ -46,9 +46,8 @@ from omegaconf import OmegaConf
 
 from framework import sweeps
 from framework.errors import ConfigError
+from framework.files import ERROR_NAME, RESULT_NAME
 
-RESULT_NAME = "result.nc"
-ERROR_NAME = "error.txt"
 COMPLETE, INCOMPLETE, FAILED, MISSING = "complete", "incomplete", "failed", "missing"
 #: the global attribute ``biofilm_ib_file`` of a collected sweep (a run's result is "result")
 SWEEP_KIND = "sweep"
@@ -118,8 +117,20 @@ def _error(path: Path) -> tuple[str, str]:
     return line, (name if name.isidentifier() else "")
 
 
+def _read(path: Path) -> xr.Dataset | None:
+    """The result file ``path``, loaded; None if there is none or it cannot be read."""
+    if not path.exists():
+        return None
+    try:
+        with xr.open_dataset(path) as ds:
+            return ds.load()
+    except (OSError, ValueError, RuntimeError):
+        return None
+
+
 def _complete(path: Path) -> bool | None:
-    """Whether the result file ``path`` is complete; None if it cannot be read."""
+    """Whether the result file ``path`` is complete, from its attributes; None if it cannot be
+    read."""
     try:
         with xr.open_dataset(path) as ds:
             return bool(int(ds.attrs.get("complete", 0)))
@@ -127,21 +138,26 @@ def _complete(path: Path) -> bool | None:
         return None
 
 
+def _verdict(job_dir: Path, done: bool | None) -> Verdict:
+    """The verdict of ``job_dir`` given whether its result is complete (None: none readable)."""
+    if done:
+        return Verdict(COMPLETE)
+    if (job_dir / ERROR_NAME).exists():
+        return Verdict(FAILED, *_error(job_dir / ERROR_NAME))
+    result = job_dir / RESULT_NAME
+    if result.exists() or any(job_dir.glob("checkpoint*.npz")):
+        unreadable = done is None and result.exists()
+        return Verdict(INCOMPLETE, f"{result.name} is unreadable" if unreadable else "")
+    return Verdict(MISSING)
+
+
 def verdict(job_dir: str | os.PathLike) -> Verdict:
     """The status of the run in ``job_dir``, from what its latest attempt left.  A complete
     result wins over anything beside it (an ``error.txt`` of a refused resume, say); a run
     clears the ``error.txt`` of earlier attempts when it starts, so one that is there belongs
     to the latest attempt."""
-    job_dir = Path(job_dir)
-    result = job_dir / RESULT_NAME
-    done = _complete(result) if result.exists() else None
-    if done:
-        return Verdict(COMPLETE)
-    if (job_dir / ERROR_NAME).exists():
-        return Verdict(FAILED, *_error(job_dir / ERROR_NAME))
-    if result.exists() or any(job_dir.glob("checkpoint*.npz")):
-        return Verdict(INCOMPLETE, "" if done is not None else f"{result.name} is unreadable")
-    return Verdict(MISSING)
+    result = Path(job_dir) / RESULT_NAME
+    return _verdict(Path(job_dir), _complete(result) if result.exists() else None)
 
 
 def jobs_status(sweep_dir: str | os.PathLike) -> dict[int, Verdict]:
@@ -153,13 +169,11 @@ def jobs_status(sweep_dir: str | os.PathLike) -> dict[int, Verdict]:
 
 
 def _load(job_dir: Path) -> tuple[Verdict, xr.Dataset | None]:
-    """The verdict of one job and its result, if it has a readable one."""
-    found = verdict(job_dir)
-    result = job_dir / RESULT_NAME
-    if found.status in (COMPLETE, INCOMPLETE) and result.exists() and not found.error:
-        with xr.open_dataset(result) as ds:
-            return found, ds.load()
-    return found, None
+    """The verdict of one job and its result (read once), if it has a readable one that the
+    verdict keeps (not beside the error of a later failed attempt)."""
+    ds = _read(job_dir / RESULT_NAME)
+    found = _verdict(job_dir, None if ds is None else bool(int(ds.attrs.get("complete", 0))))
+    return found, (ds if found.status in (COMPLETE, INCOMPLETE) else None)
 
 
 def _kept(ds: xr.Dataset) -> xr.Dataset:

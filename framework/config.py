@@ -135,10 +135,11 @@ def renamed(key: str) -> str | None:
     return None
 
 
-def did_you_mean(name: str, allowed: list[str]) -> str:
-    """``"did you mean X? "`` for the closest of ``allowed`` to a misspelt ``name``, or ``""``."""
+def did_you_mean(name: str, allowed: list[str], spelled=str) -> str:
+    """``"did you mean X? "`` for the closest of ``allowed`` to a misspelt ``name``, or ``""``;
+    ``spelled(X)`` is how to write each (the whole key, say)."""
     close = difflib.get_close_matches(name, allowed, n=2)
-    return f"did you mean {' or '.join(close)}? " if close else ""
+    return f"did you mean {' or '.join(spelled(c) for c in close)}? " if close else ""
 
 
 def _allowed(schema: Any, full_key: str) -> list[str]:

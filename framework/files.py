@@ -11,6 +11,10 @@ from pathlib import Path
 
 from framework.errors import OutputError
 
+#: the files a run leaves in its folder: its result, and the error of a failed attempt
+RESULT_NAME = "result.nc"
+ERROR_NAME = "error.txt"
+
 
 def size_text(nbytes: float) -> str:
     """A byte count for a message: ``"3.2 MB"``."""
@@ -32,10 +36,12 @@ def free_space(folder: Path) -> str:
     return ""
 
 
-def write_bytes_atomic(data: bytes | memoryview, path: Path, what: str) -> Path:
-    """Write ``data`` to ``path`` through a flushed temporary file and an atomic rename; an
-    operating-system failure (no space left, a read-only or vanished folder) is one-line
-    ``OutputError`` naming the file, the reason and the size, and leaves no partial file."""
+def write_bytes_atomic(data: bytes | memoryview, path: Path, what: str,
+                       previous: Path | None = None) -> Path:
+    """Write ``data`` to ``path`` through a flushed temporary file and an atomic rename (the
+    file ``path`` held moved to ``previous`` first, when given); an operating-system failure (no
+    space left, a read-only or vanished folder) is a one-line ``OutputError`` naming the file,
+    the reason and the size, and leaves no partial file."""
     tmp = path.with_name(path.name + ".tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -43,6 +49,8 @@ def write_bytes_atomic(data: bytes | memoryview, path: Path, what: str) -> Path:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        if previous is not None and path.exists():
+            os.replace(path, previous)
         os.replace(tmp, path)
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__

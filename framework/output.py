@@ -57,13 +57,12 @@ def time_step_table(sim: Simulation) -> xr.Dataset:
     piece with ``dt: auto``, one piece for a given ``dt``), with the bound that chose it.  Output
     times are landed on by shortening the step before them; these are the steps between."""
     ts = sim.time_step
-    bounds = ts.bounds or ("given",) * len(ts.values)
     return xr.Dataset({
         "time_step": ("dt_piece", np.asarray(ts.values, dtype=float),
                       {"units": "s", "long_name": "time step size from time_step_start on"}),
         "time_step_start": ("dt_piece", np.asarray(ts.starts, dtype=float),
                             {"units": "s", "long_name": "time from which time_step applies"}),
-        "time_step_bound": ("dt_piece", np.asarray(bounds, dtype=object),
+        "time_step_bound": ("dt_piece", np.asarray(ts.bounds, dtype=object),
                             {"long_name": "what chose the time step: given (dt=VALUE), or with "
                                           "dt: auto the stiffness, advection or resolution "
                                           "bound"}),

@@ -66,7 +66,7 @@ class TimeStep:
     reasons: tuple[str, ...]
     auto: bool
     #: the bound that set each piece: ``stiffness``, ``advection``, ``resolution`` or ``given``
-    bounds: tuple[str, ...] = ()
+    bounds: tuple[str, ...]
 
     def at(self, t: float) -> float:
         """The step size (s) for a step starting at ``t`` (asked several times a step)."""

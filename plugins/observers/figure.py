@@ -9,12 +9,12 @@ beside the slices of flow speed and force density (Figure 4).  The same figure i
 
 from __future__ import annotations
 
-import contextlib
+import io
 import logging
 from pathlib import Path
 
 from framework.errors import OutputError
-from framework.files import free_space
+from framework.files import write_bytes_atomic
 from framework.hookspecs import hookimpl
 from framework.observers import Observer, RunContext
 from framework.simulation import Simulation
@@ -48,17 +48,14 @@ class Figure(Observer):
         except ValueError as exc:  # e.g. no snapshots and no series to draw
             log.warning("figure: not drawn: %s", exc)
             return
-        target = Path(self.outdir) / FIGURE_NAME
+        picture = io.BytesIO()
+        fig.savefig(picture, format="png", dpi=DPI)
         try:
-            fig.savefig(target, dpi=DPI)
-        except OSError as exc:
-            with contextlib.suppress(OSError):  # no half-written picture
-                target.unlink(missing_ok=True)
-            reason = exc.strerror or type(exc).__name__
-            raise OutputError(f"could not write the figure {target}: {reason}"
-                              f"{free_space(target.parent)}; the result {path} is written "
-                              f"(draw it later with biofilm-ib-plot {path})", path=target,
-                              reason=reason) from None
+            write_bytes_atomic(picture.getbuffer(), Path(self.outdir) / FIGURE_NAME, "figure")
+        except OutputError as exc:
+            raise OutputError(f"{exc}; the result {path} is written (draw it later with "
+                              f"biofilm-ib-plot {path})", path=exc.path,
+                              reason=exc.reason) from None
 
 
 @hookimpl
