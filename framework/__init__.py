@@ -1,12 +1,12 @@
 """biofilm-ib: an immersed-boundary particle model of biofilm in sheared channel flow.
 
 The core knows no concrete solver, kernel or law: those are plugins found through
-``framework.registry``.  The Python API is ``compose(overrides)``, ``check(cfg)`` (everything a
+``biofilm_ib.registry``.  The Python API is ``compose(overrides)``, ``check(cfg)`` (everything a
 run would refuse, without running), ``run(cfg, outdir)``, ``make_simulation(cfg)``, and for
 sweeps ``collect(sweep_dir)`` and ``to_frame(ds)``.
 
 The package is lazy: these names are imported on first use (module ``__getattr__``), so that
-importing a leaf module (``framework.grid``, ``framework.protocols``) does not import Hydra,
+importing a leaf module (``biofilm_ib.grid``, ``biofilm_ib.protocols``) does not import Hydra,
 xarray and pandas.
 """
 
@@ -18,15 +18,15 @@ import types
 from typing import TYPE_CHECKING, Any
 
 #: the API's names and the module each comes from
-_API = {"check": "framework.api", "compose": "framework.api",
-        "make_simulation": "framework.api", "run": "framework.api",
-        "collect": "framework.collect", "to_frame": "framework.collect"}
+_API = {"check": "biofilm_ib.api", "compose": "biofilm_ib.api",
+        "make_simulation": "biofilm_ib.api", "run": "biofilm_ib.api",
+        "collect": "biofilm_ib.collect", "to_frame": "biofilm_ib.collect"}
 
 __all__ = ["__version__", "check", "collect", "compose", "make_simulation", "run", "to_frame"]
 
 if TYPE_CHECKING:
-    from framework.api import check, compose, make_simulation, run
-    from framework.collect import collect, to_frame
+    from biofilm_ib.api import check, compose, make_simulation, run
+    from biofilm_ib.collect import collect, to_frame
 
 
 def _version() -> str:

@@ -24,28 +24,24 @@ from hydra.errors import ConfigCompositionException, HydraException
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from framework import checkpoint, sweeps
-from framework.config import PluginChoice, RunSpec, did_you_mean, renamed, resolve
-from framework.errors import ConfigError, OutputError
-from framework.families import CHOICE, FAMILIES, MANY
-from framework.files import ERROR_NAME, RESULT_NAME, write_bytes_atomic
-from framework.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
-from framework.output import encode, to_dataset
-from framework.protocols import member
-from framework.registry import Registry, default_registry
-from framework.schema import plugin_defaults
-from framework.simulation import Simulation, build, stop_between_steps
+from biofilm_ib import checkpoint, sweeps
+from biofilm_ib.config import PluginChoice, RunSpec, did_you_mean, renamed, resolve
+from biofilm_ib.errors import ConfigError, OutputError
+from biofilm_ib.families import CHOICE, FAMILIES, MANY
+from biofilm_ib.files import ERROR_NAME, RESULT_NAME, write_bytes_atomic
+from biofilm_ib.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
+from biofilm_ib.output import encode, to_dataset
+from biofilm_ib.protocols import member
+from biofilm_ib.registry import Registry, default_registry
+from biofilm_ib.schema import plugin_defaults
+from biofilm_ib.simulation import Simulation, build, stop_between_steps
 
 log = logging.getLogger("biofilm_ib")
 
 def _config_dir() -> str:
-    """The shipped Hydra configs: the package ``framework.configs`` (the repository's
-    ``configs/``, installed as package data), or ``configs/`` beside ``framework/`` for a
-    checkout that is on the path but not installed."""
-    try:
-        return str(importlib.resources.files("framework.configs"))
-    except ModuleNotFoundError:
-        return str(Path(__file__).resolve().parent.parent / "configs")
+    """The shipped Hydra configs: the package ``biofilm_ib.configs`` (the repository's
+    ``configs/``, installed as package data)."""
+    return str(importlib.resources.files("biofilm_ib.configs"))
 
 
 CONFIG_DIR = _config_dir()
@@ -114,7 +110,7 @@ def unknown_key(key: str, overrides: list[str]) -> str | None:
 
 
 def _version() -> str:
-    from framework import __version__
+    from biofilm_ib import __version__
 
     return __version__
 

@@ -25,9 +25,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from framework.errors import ConfigWarning
-from framework.grid import Grid
-from framework.network import LatticeBody, Network, NetworkParams, build_network, link_geometry
+from biofilm_ib.errors import ConfigWarning
+from biofilm_ib.grid import Grid
+from biofilm_ib.network import LatticeBody, Network, NetworkParams, build_network, link_geometry
 
 #: slab size in lattice periods (2D: d0 along x, d0 vertically; 3D: FCC cube edges sqrt(2) d0):
 #: periodic width(s) and height; whole periods, so the periodic lattice has no seam

@@ -1,10 +1,10 @@
 """Checkpoints: everything a run needs to continue exactly where it was.
 
-One ``checkpoint.npz`` per run folder holds the ``State`` (``framework.state``: time, step,
+One ``checkpoint.npz`` per run folder holds the ``State`` (``biofilm_ib.state``: time, step,
 velocity, positions, link table with the laws' memory, the solver's memory, the random
 generator), the state of every observer, the config it belongs to and the run's bookkeeping
 (wall seconds so far, how many times it was resumed).  Both are stored through
-``framework.state.encode`` without naming a field: a new law's memory or a new observer's record
+``biofilm_ib.state.encode`` without naming a field: a new law's memory or a new observer's record
 is carried without a change here.  The file is written to a temporary name, flushed and renamed;
 the one it replaces is kept as ``checkpoint.previous.npz``.  So a kill at any moment leaves a
 complete checkpoint, and a damaged one (a truncated copy, a full disk) costs one interval:
@@ -26,13 +26,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import yaml
 
-from framework.errors import ConfigError, OutputError
-from framework.files import write_bytes_atomic
-from framework.state import decode, encode
+from biofilm_ib.errors import ConfigError, OutputError
+from biofilm_ib.files import write_bytes_atomic
+from biofilm_ib.state import decode, encode
 
 if TYPE_CHECKING:
-    from framework.observers import RunContext
-    from framework.simulation import Simulation
+    from biofilm_ib.observers import RunContext
+    from biofilm_ib.simulation import Simulation
 
 log = logging.getLogger("biofilm_ib")
 

@@ -38,10 +38,10 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from framework import api, checkpoint, sweeps
-from framework.errors import ConfigError, ConfigWarning, OutputError
-from framework.registry import default_registry
-from framework.simulation import PREEMPTION_SIGNALS
+from biofilm_ib import api, checkpoint, sweeps
+from biofilm_ib.errors import ConfigError, ConfigWarning, OutputError
+from biofilm_ib.registry import default_registry
+from biofilm_ib.simulation import PREEMPTION_SIGNALS
 
 log = logging.getLogger("biofilm_ib")
 PROGRAM = "biofilm-ib"
@@ -77,7 +77,7 @@ def _flags(args: list[str]) -> set[str]:
 
 def _job_overrides(args: list[str]) -> list[list[str]]:
     """The overrides of every job the command line would run: one for a single run, the
-    product of the sweep's values for a sweep (``framework.sweeps``).  Of Hydra's own
+    product of the sweep's values for a sweep (``biofilm_ib.sweeps``).  Of Hydra's own
     overrides only ``hydra.searchpath`` (more config folders) changes what a job composes."""
     overrides = [a for a in args if not a.startswith("-")]
     fixed, swept = sweeps.split(overrides)
@@ -164,8 +164,8 @@ def program() -> str:
     """The program as it was started, for a command to copy: its bare name when that is what
     the shell finds on PATH, else the path it was started by (``.venv/bin/biofilm-ib``)."""
     started = sys.argv[0] if sys.argv and sys.argv[0] else PROGRAM
-    if started.endswith(".py"):  # python -m framework.cli, or the module file
-        return shlex.join([sys.executable, "-m", "framework.cli"])
+    if started.endswith(".py"):  # python -m biofilm_ib.cli, or the module file
+        return shlex.join([sys.executable, "-m", "biofilm_ib.cli"])
     name = os.path.basename(started)
     found = shutil.which(name)
     if found and os.path.exists(started) and os.path.samefile(found, started):
@@ -274,7 +274,7 @@ class SweepReport(Callback):
     status = 0
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
-        from framework.collect import jobs_of, jobs_status
+        from biofilm_ib.collect import jobs_of, jobs_status
 
         sweep_dir = Path(str(config.hydra.sweep.dir))
         if not sweep_dir.is_dir():
@@ -323,7 +323,7 @@ _python_show_warning = warnings.showwarning
 
 
 def version_line() -> str:
-    from framework import __version__
+    from biofilm_ib import __version__
 
     return f"{PROGRAM} {__version__} (hydra-core {hydra.__version__})"
 
@@ -360,8 +360,8 @@ def collect_main(argv: list[str] | None = None) -> None:
     """Entry point of ``biofilm-ib-collect``: gather a sweep folder into one netCDF file."""
     import argparse
 
-    from framework.collect import collect, to_frame
-    from framework.output import write_atomic
+    from biofilm_ib.collect import collect, to_frame
+    from biofilm_ib.output import write_atomic
 
     parser = argparse.ArgumentParser(
         prog="biofilm-ib-collect",

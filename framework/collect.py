@@ -44,9 +44,9 @@ import pandas as pd
 import xarray as xr
 from omegaconf import OmegaConf
 
-from framework import sweeps
-from framework.errors import ConfigError
-from framework.files import ERROR_NAME, RESULT_NAME
+from biofilm_ib import sweeps
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.files import ERROR_NAME, RESULT_NAME
 
 COMPLETE, INCOMPLETE, FAILED, MISSING = "complete", "incomplete", "failed", "missing"
 #: the global attribute ``biofilm_ib_file`` of a collected sweep (a run's result is "result")
@@ -65,7 +65,7 @@ RUN_ATTRIBUTES = {
     "spring_shear_modulus": ("Pa", "shear modulus of the network"),
     "resumed": ("1", "times the run was continued from a checkpoint"),
 }
-#: the per-piece record of the step a run took (``framework.output.time_step_table``)
+#: the per-piece record of the step a run took (``biofilm_ib.output.time_step_table``)
 TIME_STEP = ("time_step", "time_step_start", "time_step_bound")
 
 

@@ -21,14 +21,14 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from framework.errors import ConfigError, ConfigWarning
-from framework.families import CHOICE, FAMILIES
-from framework.grid import BOX, CHANNEL, Grid
-from framework.lid import LidSchedule
-from framework.network import BuildContext, NetworkParams
-from framework.protocols import Body, FluidProperties
-from framework.registry import Registry
-from framework.schema import RunSchema, plugin_schema
+from biofilm_ib.errors import ConfigError, ConfigWarning
+from biofilm_ib.families import CHOICE, FAMILIES
+from biofilm_ib.grid import BOX, CHANNEL, Grid
+from biofilm_ib.lid import LidSchedule
+from biofilm_ib.network import BuildContext, NetworkParams
+from biofilm_ib.protocols import Body, FluidProperties
+from biofilm_ib.registry import Registry
+from biofilm_ib.schema import RunSchema, plugin_schema
 
 #: the families chosen once per run, each a top-level config group
 CHOSEN = tuple(name for name, f in FAMILIES.items() if f.placement == CHOICE)
@@ -60,7 +60,7 @@ class RunSpec:
     lid: LidSchedule
     initial_flow: str
     duration: float
-    dt: float | None  # None: ``dt: auto`` (framework.timestep chooses it)
+    dt: float | None  # None: ``dt: auto`` (biofilm_ib.timestep chooses it)
     seed: int
     bodies: tuple[BodySpec, ...]
     solver: PluginChoice

@@ -2,7 +2,7 @@
 
 A constructor parameter carries it in its annotation, ``G: Annotated[float, Doc("Pa", "...")]``;
 a schema dataclass field in its metadata, ``field(default=..., metadata={"doc": Doc(...)})``.
-``framework.configdoc`` makes the config reference pages (``docs/config/``) from both.
+``biofilm_ib.configdoc`` makes the config reference pages (``docs/config/``) from both.
 """
 
 from __future__ import annotations

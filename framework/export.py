@@ -1,6 +1,6 @@
 """ParaView / VisIt files of a run: ``biofilm-ib-export RESULT.nc DIR``.
 
-The command opens the file through ``framework.readers``: a file that is not a run's result (a
+The command opens the file through ``biofilm_ib.readers``: a file that is not a run's result (a
 collected sweep, another netCDF file, not netCDF at all) is one line and exit status 2.
 
 ``export(ds, folder)`` writes, for every snapshot ``NNNN`` of a result (``docs/results.md``),
@@ -56,8 +56,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from framework import readers
-from framework.grid import Grid, result_grid, wrap
+from biofilm_ib import readers
+from biofilm_ib.grid import Grid, result_grid, wrap
 
 PROGRAM = "biofilm-ib-export"
 INSTALL = 'pip install -e ".[export]" (or pip install "biofilm-ib[export]")'
@@ -227,7 +227,7 @@ def export(ds: xr.Dataset, folder: str | Path, name: str = "run", compress: bool
     needed): ``particles_NNNN.vtu`` (with bodies), ``flow_NNNN.vtu`` and ``NAME.pvd``, the
     collection to open (module docstring).  Returns the path of ``NAME.pvd``.
 
-    ``ds`` is a result dataset (``framework.run``'s, or ``result.nc`` loaded).  ``compress``:
+    ``ds`` is a result dataset (``biofilm_ib.run``'s, or ``result.nc`` loaded).  ``compress``:
     zlib-compressed arrays, about a quarter of the size (the compression is most of the time:
     about 0.3 s per snapshot of a 64 x 32 x 32 grid with 7000 particles, under 0.1 s without).
     Files of an earlier export into ``folder`` that this one does not rewrite stay, unlisted.

@@ -3,7 +3,7 @@
 A family is declared here once: the pluggy hook that collects its implementations, where its
 settings live in the config, the arguments the framework passes to every constructor before the
 user's parameters (the *context*), and the protocol its implementations fulfil
-(``framework.protocols``).  The hook specifications (``framework.hookspecs``), the registry, the
+(``biofilm_ib.protocols``).  The hook specifications (``biofilm_ib.hookspecs``), the registry, the
 config schema of every plugin and the Hydra config nodes are all derived from this table, so a
 new family is one entry here plus its plugins.
 
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from framework import protocols
+from biofilm_ib import protocols
 
 CHOICE, MANY, NESTED = "choice", "many", "nested"
 

@@ -9,7 +9,7 @@ import os
 import shutil
 from pathlib import Path
 
-from framework.errors import OutputError
+from biofilm_ib.errors import OutputError
 
 #: the files a run leaves in its folder: its result, and the error of a failed attempt
 RESULT_NAME = "result.nc"

@@ -11,7 +11,7 @@ After every step the guard looks for what precedes a blow-up, cheapest first:
   velocity increments ``dU^n = U^n - U^{n-1}`` reverse direction every step (their cosine below
   ``-REVERSAL``) while growing (``|dU^n| > GROWTH |dU^{n-1}|``); ``STIFF_STEPS`` such steps in a
   row, once the increments are above round-off (``NOISE`` cells per step), stop the run with the
-  step ``framework.timestep`` would take for the current links.
+  step ``biofilm_ib.timestep`` would take for the current links.
 
 It also warns, once, when links are stretched to over twice their rest length and wider than
 the kernel's support: the kernels of their ends no longer overlap and fluid **leaks** through
@@ -29,12 +29,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from framework import timestep
-from framework.errors import SimulationUnstable
-from framework.grid import CHANNEL
+from biofilm_ib import timestep
+from biofilm_ib.errors import SimulationUnstable
+from biofilm_ib.grid import CHANNEL
 
 if TYPE_CHECKING:
-    from framework.simulation import Simulation, StepReport
+    from biofilm_ib.simulation import Simulation, StepReport
 
 log = logging.getLogger("biofilm_ib")
 

@@ -5,7 +5,7 @@ returns a mapping ``{name: implementation}``.  Collecting the mappings from ever
 registry list what is available and refuse duplicate names.  Third-party packages are found
 through the entry-point group ``biofilm_ib.plugins``.
 
-Each family's hook is written out below (one per family of ``framework.families``, which names
+Each family's hook is written out below (one per family of ``biofilm_ib.families``, which names
 it; ``tests/test_registry.py`` checks that the two agree):
 
 =================================  ==================================================
@@ -38,50 +38,50 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 @hookspec
 def biofilm_ib_fluid_solvers() -> dict[str, Any]:
-    """Fluid solvers (``framework.protocols.FluidSolver``), as ``{name: class}``: advance the
+    """Fluid solvers (``biofilm_ib.protocols.FluidSolver``), as ``{name: class}``: advance the
     MAC velocity by one step.  Constructed as ``Solver(grid, fluid, **settings)``."""
 
 
 @hookspec
 def biofilm_ib_kernels() -> dict[str, Any]:
-    """Regularised delta kernels (``framework.protocols.Kernel``), as ``{name: class}``:
+    """Regularised delta kernels (``biofilm_ib.protocols.Kernel``), as ``{name: class}``:
     ``phi(r)`` for spreading and interpolation.  Constructed as ``Kernel(**settings)``."""
 
 
 @hookspec
 def biofilm_ib_spring_laws() -> dict[str, Any]:
-    """Spring laws (``framework.protocols.SpringLaw``), as ``{name: class}``: link tension
+    """Spring laws (``biofilm_ib.protocols.SpringLaw``), as ``{name: class}``: link tension
     from length, rest length and memory.  Constructed as ``Law(dim, network, **settings)``."""
 
 
 @hookspec
 def biofilm_ib_breakage_rules() -> dict[str, Any]:
-    """Breakage rules (``framework.protocols.BreakageRule``), as ``{name: class}``: which
+    """Breakage rules (``biofilm_ib.protocols.BreakageRule``), as ``{name: class}``: which
     intact links break.  Constructed as ``Rule(law, network, **settings)``."""
 
 
 @hookspec
 def biofilm_ib_integrators() -> dict[str, Any]:
-    """Time integrators (``framework.protocols.Integrator``), as ``{name: class}``: the order
+    """Time integrators (``biofilm_ib.protocols.Integrator``), as ``{name: class}``: the order
     of the step's phases.  Constructed as ``Integrator(**settings)``."""
 
 
 @hookspec
 def biofilm_ib_observers() -> dict[str, Any]:
-    """Observers (``framework.protocols.Observer``, base class ``framework.observers.Observer``),
+    """Observers (``biofilm_ib.protocols.Observer``, base class ``biofilm_ib.observers.Observer``),
     as ``{name: class}``: watch a run on a schedule, add to the result file and the checkpoint.
     Constructed as ``Observer(run, **settings)``."""
 
 
 @hookspec
 def biofilm_ib_bodies() -> dict[str, Any]:
-    """Body kinds (``framework.protocols.Body``), as ``{name: class}``: materialise their
+    """Body kinds (``biofilm_ib.protocols.Body``), as ``{name: class}``: materialise their
     particles, links and anchors.  Constructed as ``Body(context, **settings)``."""
 
 
 @hookspec
 def biofilm_ib_shapes() -> dict[str, Any]:
-    """Shapes (``framework.protocols.Shape``), as ``{name: class}``: regions of space a lattice
+    """Shapes (``biofilm_ib.protocols.Shape``), as ``{name: class}``: regions of space a lattice
     body fills.  Constructed as ``Shape(context, **settings)``."""
 
 

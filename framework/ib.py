@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.grid import Grid
-from framework.protocols import Kernel, member
+from biofilm_ib.grid import Grid
+from biofilm_ib.protocols import Kernel, member
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.network import Network
-from framework.protocols import BreakageRule, SpringLaw, member
-from framework.state import LinkTable
+from biofilm_ib.network import Network
+from biofilm_ib.protocols import BreakageRule, SpringLaw, member
+from biofilm_ib.state import LinkTable
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from framework.grid import CHANNEL, Grid
-from framework.network import Network
+from biofilm_ib.grid import CHANNEL, Grid
+from biofilm_ib.network import Network
 
 
 def centred_velocity(grid: Grid, velocity: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:

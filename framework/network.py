@@ -30,12 +30,12 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from framework.doc import Doc
-from framework.grid import CHANNEL, Grid, minimum_image
+from biofilm_ib.doc import Doc
+from biofilm_ib.grid import CHANNEL, Grid, minimum_image
 
 if TYPE_CHECKING:
-    from framework.protocols import Shape
-    from framework.registry import Registry
+    from biofilm_ib.protocols import Shape
+    from biofilm_ib.registry import Registry
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ class BuildContext:
     def make(self, family: str, node: dict, where: str) -> Any:
         """Build a nested plugin (a shape, say) from its config mapping, typed and checked;
         errors name ``where``."""
-        from framework.config import build_plugin
+        from biofilm_ib.config import build_plugin
 
         return build_plugin(self.registry, family, node, where,
                             dataclasses.replace(self, where=where))
@@ -104,7 +104,7 @@ class Network:
     the fixed anchors; a link ``(link_i[l], link_j[l])`` joins particle ``link_i`` to point
     ``link_j`` (an anchor when ``link_j >= n_particles``) and belongs to the body
     ``link_body[l]``.  What evolves (positions, intact flags, rest lengths, law memory) lives in
-    ``framework.state.State``.
+    ``biofilm_ib.state.State``.
     """
 
     points: np.ndarray

@@ -37,8 +37,8 @@ from typing import TYPE_CHECKING, Any
 import xarray as xr
 
 if TYPE_CHECKING:
-    from framework.registry import Registry
-    from framework.simulation import Simulation
+    from biofilm_ib.registry import Registry
+    from biofilm_ib.simulation import Simulation
 
 #: relative tolerance on times: a time within TIME_TOLERANCE * dt of an output time is on it
 TIME_TOLERANCE = 1e-9

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.grid import CHANNEL, Grid
+from biofilm_ib.grid import CHANNEL, Grid
 
 
 def _walled(grid: Grid, direction: int) -> bool:

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from framework.files import write_bytes_atomic
-from framework.simulation import Simulation
+from biofilm_ib.files import write_bytes_atomic
+from biofilm_ib.simulation import Simulation
 
 #: the global attribute ``biofilm_ib_file`` of a run's result (a collected sweep's is "sweep")
 RESULT_KIND = "result"

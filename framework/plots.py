@@ -1,7 +1,7 @@
 """Figures and movies drawn from a result file, after the figures of Alpkvist & Klapper.
 
 ``figure(ds, kind)`` returns a ``matplotlib.figure.Figure`` made from a result (an
-``xarray.Dataset`` read from ``result.nc``, or the one ``framework.run`` returns); nothing is
+``xarray.Dataset`` read from ``result.nc``, or the one ``biofilm_ib.run`` returns); nothing is
 drawn to disk.  The kinds:
 
 ``panels`` (2D)
@@ -22,7 +22,7 @@ drawn to disk.  The kinds:
     integer axis from 0, fractions and energies from 0; units are written plainly (``J/m``,
     ``µm``, ``mm/s``).
 
-``sweep_figure(ds, series, by)`` draws a collected sweep (``framework.collect``): one line per
+``sweep_figure(ds, series, by)`` draws a collected sweep (``biofilm_ib.collect``): one line per
 run over its own whole time range, coloured by the first swept setting (``by`` picks another)
 and styled by the second, runs that did not complete dashed and grey, a legend of the values.
 
@@ -37,7 +37,7 @@ stops short of its darkest blue, so they stay visible over the fastest flow too.
 ``default_figure(ds)`` is what a run writes as ``figure.png``; ``movie(ds, path)`` writes one
 frame per snapshot (MP4 with ffmpeg, else GIF); ``main`` is the console script
 ``biofilm-ib-plot`` (``--kind sweep`` for a collected sweep), which opens files through
-``framework.readers``: a wrong file is one line.
+``biofilm_ib.readers``: a wrong file is one line.
 
 The functions build ``Figure`` objects without ``pyplot``: they never touch a GUI backend and
 leave nothing in pyplot's list of open figures (save with ``fig.savefig``; a notebook shows a
@@ -62,8 +62,8 @@ from matplotlib.figure import Figure, SubFigure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
-from framework import readers
-from framework.grid import CHANNEL, Grid, minimum_image, result_grid, wrap
+from biofilm_ib import readers
+from biofilm_ib.grid import CHANNEL, Grid, minimum_image, result_grid, wrap
 
 PROGRAM = "biofilm-ib-plot"
 KINDS = ("panels", "particles3d", "slices", "series")
@@ -756,12 +756,12 @@ def _sweep_series(ds: xr.Dataset) -> list[str]:
 
 
 def sweep_figure(ds: xr.Dataset, series: str = "broken_links", by: str | None = None) -> Figure:
-    """One line per run of a collected sweep (``framework.collect``, ``biofilm-ib-collect``):
+    """One line per run of a collected sweep (``biofilm_ib.collect``, ``biofilm-ib-collect``):
     the time series ``series`` over time (s), coloured by the first swept setting (the
     attribute ``swept``; ``by`` picks another setting along ``run``) and styled by the second.
 
     Every run's whole curve is drawn from its finite samples, whatever the layout (module
-    ``framework.collect``: ragged or on a shared time axis).  Runs that did not complete are
+    ``biofilm_ib.collect``: ragged or on a shared time axis).  Runs that did not complete are
     dashed, greyed and marked in the legend; runs without data are left out and named in a
     note above the axes (its left title).  Bad input raises a one-line ``ValueError``.
     """

@@ -4,7 +4,7 @@ The members a plugin may leave out are declared in ``OPTIONAL`` with the default
 takes, and read through ``member(plugin, family, name)``.
 
 Units: SI throughout.  In 2D every extensive quantity is per metre of (suppressed) depth ``y``:
-a link tension is in N/m, an energy in J/m.  ``framework.families`` says how each family is
+a link tension is in N/m, an energy in J/m.  ``biofilm_ib.families`` says how each family is
 constructed (the context arguments before the user's settings) and where its settings live.
 """
 
@@ -15,11 +15,11 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from framework.doc import Doc
+from biofilm_ib.doc import Doc
 
 if TYPE_CHECKING:  # only for annotations: the core modules import this one
-    from framework.network import BodyPiece
-    from framework.simulation import Simulation, StepReport
+    from biofilm_ib.network import BodyPiece
+    from biofilm_ib.simulation import Simulation, StepReport
 
 
 @dataclass(frozen=True)
@@ -119,7 +119,7 @@ class BreakageRule(Protocol):
 
 
 class Integrator(Protocol):
-    """Orders the phases of one step (``framework.simulation``).  Constructed as
+    """Orders the phases of one step (``biofilm_ib.simulation``).  Constructed as
     ``Integrator(**settings)``; ``order`` is its formal order in time."""
 
     order: int
@@ -132,7 +132,7 @@ class Integrator(Protocol):
 class Observer(Protocol):
     """Watches a run.  Constructed as ``Observer(run, **settings)`` with the ``RunContext``.
 
-    The base class ``framework.observers.Observer`` gives every method a default that does
+    The base class ``biofilm_ib.observers.Observer`` gives every method a default that does
     nothing; ``schedule`` says when ``observe`` is called.  See that module for the lifecycle.
     """
 
@@ -143,7 +143,7 @@ class Observer(Protocol):
 
 class Body(Protocol):
     """A body of the scene.  Constructed as ``Body(context, **settings)`` with a
-    ``framework.network.BuildContext`` (dimension, grid, registry, scene network settings).
+    ``biofilm_ib.network.BuildContext`` (dimension, grid, registry, scene network settings).
 
     ``network`` is the ``NetworkParams`` its links' spring law is calibrated with; ``attached``
     whether it is anchored to the floor.
@@ -160,7 +160,7 @@ class Body(Protocol):
 
 class Shape(Protocol):
     """A region of space that a lattice body fills.  Constructed as ``Shape(context,
-    **settings)`` with a ``framework.network.BuildContext``."""
+    **settings)`` with a ``biofilm_ib.network.BuildContext``."""
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Boolean mask, points of shape (n, dim) ordered like particle coordinates."""

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.grid import Grid
+from biofilm_ib.grid import Grid
 
 __all__ = [
     "channel_mode_rate",

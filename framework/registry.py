@@ -3,10 +3,10 @@
 Built-ins are the modules of the ``plugins`` package, discovered by walking it (no list of names
 is kept anywhere); third-party modules arrive through the entry-point group
 ``biofilm_ib.plugins``.  Both register with the same pluggy hooks, one per family of
-``framework.families``.
+``biofilm_ib.families``.
 
 Library code takes a ``Registry`` argument; only the entry points (the command line and
-``framework.compose`` / ``framework.run`` when given none) use ``default_registry()``.
+``biofilm_ib.compose`` / ``biofilm_ib.run`` when given none) use ``default_registry()``.
 """
 
 from __future__ import annotations
@@ -18,15 +18,15 @@ from typing import Any
 
 import pluggy
 
-from framework import hookspecs
-from framework.errors import ConfigError
-from framework.families import FAMILIES
+from biofilm_ib import hookspecs
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.families import FAMILIES
 
 
 def _builtin_modules() -> list[Any]:
-    import plugins
+    import biofilm_ib.plugins as plugins
 
-    names = sorted(m.name for m in pkgutil.walk_packages(plugins.__path__, "plugins.")
+    names = sorted(m.name for m in pkgutil.walk_packages(plugins.__path__, "biofilm_ib.plugins.")
                    if not m.ispkg)
     return [importlib.import_module(name) for name in names]
 

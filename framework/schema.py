@@ -22,10 +22,10 @@ from typing import Any, Optional  # noqa: UP035 - OmegaConf needs typing generic
 
 from omegaconf import MISSING, OmegaConf
 
-from framework.doc import Doc
-from framework.families import FAMILIES
-from framework.network import NetworkParams
-from framework.protocols import FluidProperties
+from biofilm_ib.doc import Doc
+from biofilm_ib.families import FAMILIES
+from biofilm_ib.network import NetworkParams
+from biofilm_ib.protocols import FluidProperties
 
 
 def _schema_of(cls: type) -> type:
@@ -87,7 +87,7 @@ class SceneSchema:
 class RunSchema:
     duration: float = _doc(MISSING, "s", "simulated time to run (each scene sets it)")
     dt: Any = _doc("auto", "s", "time step, or 'auto': chosen from the stiffness, advective and "
-                                "resolution bounds (framework.timestep); shortened only to land "
+                                "resolution bounds (biofilm_ib.timestep); shortened only to land "
                                 "on output times")
     seed: int = _doc(MISSING, "", "seed of the random generator (the network's perturbation)")
     resume: bool = _doc(MISSING, "", "continue from the checkpoint in the run folder")

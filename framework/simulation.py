@@ -1,6 +1,6 @@
 """The simulation: the State, the phases of a step, and the time loop.
 
-A step carries the ``State`` (``framework.state``) from ``t`` to ``t + dt`` through named
+A step carries the ``State`` (``biofilm_ib.state``) from ``t`` to ``t + dt`` through named
 phases.  The *integrator* plugin decides their order; the simulation provides them:
 
 - **weights** ``X -> S``: the spreading/interpolation operator at positions ``X`` (eqs. 4, 6);
@@ -26,7 +26,7 @@ The paper's scheme, integrator ``euler`` (first order)::
 
 ``midpoint`` (second order) is in ``plugins/integrators/midpoint.py``.  After the integrator's
 step the loop advances ``t`` and the step count, stops on non-finite velocities, and calls the
-observers whose schedule is due (``framework.observers``).  The step size is ``dt``, shortened
+observers whose schedule is due (``biofilm_ib.observers``).  The step size is ``dt``, shortened
 where needed to land exactly on an observer's output time, a switch of the lid schedule, or the
 end.
 
@@ -46,20 +46,20 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from framework import timestep
-from framework.errors import ConfigError
-from framework.grid import CHANNEL
-from framework.guard import Guard
-from framework.ib import SpreadingOperator
-from framework.links import LinkGroup, LinkMechanics
-from framework.network import Network, link_forces, link_geometry
-from framework.observers import TIME_TOLERANCE
-from framework.state import State
+from biofilm_ib import timestep
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.grid import CHANNEL
+from biofilm_ib.guard import Guard
+from biofilm_ib.ib import SpreadingOperator
+from biofilm_ib.links import LinkGroup, LinkMechanics
+from biofilm_ib.network import Network, link_forces, link_geometry
+from biofilm_ib.observers import TIME_TOLERANCE
+from biofilm_ib.state import State
 
 if TYPE_CHECKING:
-    from framework.config import RunSpec
-    from framework.observers import Observer
-    from framework.registry import Registry
+    from biofilm_ib.config import RunSpec
+    from biofilm_ib.observers import Observer
+    from biofilm_ib.registry import Registry
 
 
 @dataclass(frozen=True)
@@ -188,7 +188,7 @@ class Simulation:
             table = self.mechanics.initial_table(length)
         self.state = State(t=0.0, step=0, velocity=velocity, positions=positions, links=table,
                            solver={}, rng=rng)
-        #: the step size over the run, given or chosen (``dt: auto``, ``framework.timestep``)
+        #: the step size over the run, given or chosen (``dt: auto``, ``biofilm_ib.timestep``)
         self.time_step = timestep.choose(spec, self)
         #: watches every step for the onset of an instability and names its likely cause
         self.guard = Guard(self)
@@ -366,7 +366,7 @@ class Simulation:
         return report
 
     def run(self) -> None:
-        """Advance to ``duration``, calling the observers (``framework.observers``)."""
+        """Advance to ``duration``, calling the observers (``biofilm_ib.observers``)."""
         resumed = self.state.step > 0
         for observer in self.observers:
             observer.start(self, resumed)

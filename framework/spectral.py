@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.fft as sfft
 
-from framework.grid import CHANNEL, Grid
-from framework.operators import divergence, gradient_component
+from biofilm_ib.grid import CHANNEL, Grid
+from biofilm_ib.operators import divergence, gradient_component
 
 #: the field a transform acts on, which fixes the z-transform in a channel
 TANGENTIAL, NORMAL, PRESSURE = "tangential", "normal", "pressure"

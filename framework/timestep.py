@@ -35,13 +35,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from framework.errors import ConfigWarning
-from framework.network import link_geometry
-from framework.protocols import member
+from biofilm_ib.errors import ConfigWarning
+from biofilm_ib.network import link_geometry
+from biofilm_ib.protocols import member
 
 if TYPE_CHECKING:
-    from framework.config import RunSpec
-    from framework.simulation import Simulation
+    from biofilm_ib.config import RunSpec
+    from biofilm_ib.simulation import Simulation
 
 #: fraction of the smallest bound that ``dt: auto`` takes
 SAFETY = 0.5

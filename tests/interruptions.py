@@ -8,8 +8,8 @@ import subprocess
 import time
 from pathlib import Path
 
-from framework import checkpoint
-from framework.simulation import Simulation
+from biofilm_ib import checkpoint
+from biofilm_ib.simulation import Simulation
 
 
 def interrupt_at(monkeypatch, step: int) -> None:

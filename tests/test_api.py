@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import framework
-from framework.config import resolve
-from framework.errors import ConfigError, SimulationUnstable
-from framework.lid import LidSchedule
-from framework.reference import couette_startup
-from framework.registry import default_registry
+import biofilm_ib
+from biofilm_ib.config import resolve
+from biofilm_ib.errors import ConfigError, SimulationUnstable
+from biofilm_ib.lid import LidSchedule
+from biofilm_ib.reference import couette_startup
+from biofilm_ib.registry import default_registry
 
 REQUIRED_SERIES = ["intact_links", "broken_links", "fragments", "detached_fraction",
                    "kinetic_energy", "elastic_energy", "max_speed", "max_divergence"]
@@ -25,8 +25,8 @@ CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 
 
 def test_run_returns_and_writes_the_documented_dataset(tmp_path):
-    cfg = framework.compose(QUICK + ["observers.snapshots.interval=0.0025"])
-    ds = framework.run(cfg, outdir=tmp_path, progress=False)
+    cfg = biofilm_ib.compose(QUICK + ["observers.snapshots.interval=0.0025"])
+    ds = biofilm_ib.run(cfg, outdir=tmp_path, progress=False)
     for name in REQUIRED_SERIES:
         assert ds[name].dims == ("time",)
         assert "units" in ds[name].attrs and "long_name" in ds[name].attrs
@@ -50,12 +50,12 @@ def test_run_returns_and_writes_the_documented_dataset(tmp_path):
 
 def test_one_final_snapshot_by_default_and_none_when_asked():
     """The default keeps the end (a result can be redrawn); final=false keeps nothing."""
-    ds = framework.run(framework.compose(QUICK), progress=False)
+    ds = biofilm_ib.run(biofilm_ib.compose(QUICK), progress=False)
     np.testing.assert_allclose(ds.snapshot_time.values, [0.005])
     assert ds.position.dims == ("snapshot_time", "particle", "axis")
     assert ds.particle_attached.values[0].sum() == ds.attrs["initially_attached_particles"]
     assert "force_x" not in ds  # only with observers.snapshots.force=true
-    ds = framework.run(framework.compose(QUICK + ["observers.snapshots.final=false"]),
+    ds = biofilm_ib.run(biofilm_ib.compose(QUICK + ["observers.snapshots.final=false"]),
                        progress=False)
     assert "snapshot_time" not in ds.coords and "position" not in ds
 
@@ -63,7 +63,7 @@ def test_one_final_snapshot_by_default_and_none_when_asked():
 def test_snapshots_can_hold_the_force_density_in_single_precision():
     """The spread force density integrates to the particles' total force less what the walls
     take (wall_force_x; the ghost reflection): the grid receives exactly the rest."""
-    ds = framework.run(framework.compose(QUICK + ["observers.snapshots.force=true",
+    ds = biofilm_ib.run(biofilm_ib.compose(QUICK + ["observers.snapshots.force=true",
                                                   "observers.snapshots.precision=single"]),
                        progress=False)
     assert ds.force_x.dtype == np.float32 and ds.velocity_x.dtype == np.float32
@@ -77,10 +77,10 @@ def test_snapshots_can_hold_the_force_density_in_single_precision():
 
 
 def test_couette_scene_reaches_the_series_solution():
-    cfg = framework.compose(["scene=couette", "duration=0.03", "dt=2.5e-4",
+    cfg = biofilm_ib.compose(["scene=couette", "duration=0.03", "dt=2.5e-4",
                              "scene.domain.Nx=8", "scene.domain.Nz=32",
                              "scene.domain.Lx=75e-6", "observers.snapshots.interval=0.03"])
-    ds = framework.run(cfg, progress=False)
+    ds = biofilm_ib.run(cfg, progress=False)
     H, U, nu, t = 300e-6, 1e-3, 1.004e-6, 0.03
     exact = couette_startup(ds.z.values, t, U, H, nu)
     # O(h^2) + O(dt) with h = H/32 and nu dt / h^2 = 2.8: about 1 % of U at this resolution
@@ -90,16 +90,16 @@ def test_couette_scene_reaches_the_series_solution():
 
 def test_unknown_plugin_name_lists_the_known_ones():
     with pytest.raises(ConfigError, match="peskin3, peskin4"):
-        framework.registry.get("kernel", "peskin5")
+        biofilm_ib.registry.get("kernel", "peskin5")
 
 
 def test_bad_setting_is_a_config_error_naming_it():
     with pytest.raises(ConfigError, match="dt="):
-        resolve(framework.compose(QUICK + ["dt=-1"]), default_registry())
+        resolve(biofilm_ib.compose(QUICK + ["dt=-1"]), default_registry())
     with pytest.raises(ConfigError, match="square"):
-        resolve(framework.compose(QUICK + ["scene.domain.Nx=100"]), default_registry())
+        resolve(biofilm_ib.compose(QUICK + ["scene.domain.Nx=100"]), default_registry())
     with pytest.raises(ConfigError, match="increasing"):
-        resolve(framework.compose(QUICK + ["scene.lid.U=null", "+scene.lid.times=[0,3,2]",
+        resolve(biofilm_ib.compose(QUICK + ["scene.lid.U=null", "+scene.lid.times=[0,3,2]",
                                            "+scene.lid.values=[1e-3,0,1e-3]"]), default_registry())
 
 
@@ -109,9 +109,9 @@ def test_piecewise_lid_schedule():
 
 
 def test_unstable_run_stops_with_a_clear_message():
-    cfg = framework.compose(QUICK + ["spring.G=1e4", "duration=0.05"])
+    cfg = biofilm_ib.compose(QUICK + ["spring.G=1e4", "duration=0.05"])
     with pytest.raises(SimulationUnstable, match="reduce dt"):
-        framework.run(cfg, progress=False)
+        biofilm_ib.run(cfg, progress=False)
 
 
 PHASES = ("weights", "interpolate", "move", "evaluate_forces", "commit", "spread", "fluid_step",
@@ -142,7 +142,7 @@ def _record_phases(sim) -> list[str]:
 
 def test_step_protocol_order_of_the_phases():
     """The protocols written in framework/simulation.py and plugins/integrators/midpoint.py."""
-    euler = framework.make_simulation(framework.compose(QUICK))
+    euler = biofilm_ib.make_simulation(biofilm_ib.compose(QUICK))
     calls = _record_phases(euler)
     euler.advance()
     # the weights at X^n were built at the end of the previous step (here: the first call
@@ -153,7 +153,7 @@ def test_step_protocol_order_of_the_phases():
     euler.advance()
     assert calls.count("weights") == 2 and calls.count("tension") == 1
 
-    midpoint = framework.make_simulation(framework.compose(QUICK + ["integrator=midpoint"]))
+    midpoint = biofilm_ib.make_simulation(biofilm_ib.compose(QUICK + ["integrator=midpoint"]))
     calls = _record_phases(midpoint)
     midpoint.advance()  # the first step predicts with J(X^0) u^0, later ones with U^{n-1/2}
     assert calls == ["weights", "interpolate", "move", "weights", "evaluate_forces", "tension",
@@ -169,11 +169,11 @@ def test_step_protocol_order_of_the_phases():
 
 def test_a_scene_builds_only_what_it_uses():
     # breakage none: no rule at all; a law without memory is never committed
-    quiet = framework.make_simulation(framework.compose(QUICK + ["breakage=none"]))
+    quiet = biofilm_ib.make_simulation(biofilm_ib.compose(QUICK + ["breakage=none"]))
     assert quiet.mechanics.groups[0].rule is None and not quiet.mechanics.breaks
     assert not quiet.mechanics.stateful and quiet.state.links.memory == {}
     # no bodies: no kernel, links or network; the state has no positions
-    empty = framework.make_simulation(framework.compose(["scene=couette"]))
+    empty = biofilm_ib.make_simulation(biofilm_ib.compose(["scene=couette"]))
     assert empty.network is None and empty.kernel is None and empty.mechanics is None
     assert empty.state.positions is None and empty.state.links is None
     assert empty.state.solver == {}  # euler keeps no solver memory

@@ -9,16 +9,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import framework
-from framework.errors import ConfigError
-from framework.registry import default_registry
+import biofilm_ib
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.registry import default_registry
 
 QUICK = ["scene=conceptual", "duration=0.0025", "observers.figure=false",
          "observers.progress=false"]
 
 
 def _sim(overrides):
-    return framework.make_simulation(framework.compose(QUICK + overrides))
+    return biofilm_ib.make_simulation(biofilm_ib.compose(QUICK + overrides))
 
 
 def test_network_settings_may_differ_per_body():
@@ -59,7 +59,7 @@ def test_a_body_law_setting_is_typed_and_named_on_error():
 
 
 def test_membrane_points_lie_on_the_ellipse_equally_spaced():
-    sim = framework.make_simulation(framework.compose(["scene=relaxing_ellipse",
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(["scene=relaxing_ellipse",
                                                        "scene.domain.Nx=32",
                                                        "scene.domain.Nz=32"]))
     x = sim.state.positions - 0.5
@@ -85,12 +85,12 @@ def test_membrane_points_lie_on_the_ellipse_equally_spaced():
 ])
 def test_membrane_settings_are_checked(overrides, message):
     with pytest.raises(ConfigError, match=message):
-        framework.make_simulation(framework.compose(["scene=relaxing_ellipse", *overrides]))
+        biofilm_ib.make_simulation(biofilm_ib.compose(["scene=relaxing_ellipse", *overrides]))
 
 
 def test_a_membrane_in_3d_is_refused():
-    cfg = framework.compose(["scene=floc3d", "~scene.bodies.floc",
+    cfg = biofilm_ib.compose(["scene=floc3d", "~scene.bodies.floc",
                              "+scene.bodies.ring={kind:membrane,center:[1e-4,5e-5],"
                              "semi_axes:[2e-5,2e-5]}"])
     with pytest.raises(ConfigError, match="a membrane is a curve in 2D"):
-        framework.make_simulation(cfg, default_registry())
+        biofilm_ib.make_simulation(cfg, default_registry())

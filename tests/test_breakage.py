@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from framework import compose, registry, run
+from biofilm_ib import compose, registry, run
 
 
 def _strain(**kw):
@@ -127,7 +127,7 @@ def test_link_survives_with_breakage_none():
 
 # --- the force rule ------------------------------------------------------------------------------
 def _force_rule(law=None, **kw):
-    from framework.network import NetworkParams
+    from biofilm_ib.network import NetworkParams
 
     network = NetworkParams(d0=2e-6)
     law = law or registry.get("spring", "hookean")(2, network, G=1.0)

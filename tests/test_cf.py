@@ -14,8 +14,8 @@ import netCDF4
 import numpy as np
 import pytest
 
-import framework
-from framework.output import write_atomic
+import biofilm_ib
+from biofilm_ib.output import write_atomic
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 
@@ -38,14 +38,14 @@ def _cf_problems(path: Path) -> list[str]:
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
     folder = tmp_path_factory.mktemp("cf")
-    cfg = framework.compose(["scene=conceptual", "duration=0.004", "observers.figure=false"])
-    framework.run(cfg, outdir=folder / "run", progress=False)
+    cfg = biofilm_ib.compose(["scene=conceptual", "duration=0.004", "observers.figure=false"])
+    biofilm_ib.run(cfg, outdir=folder / "run", progress=False)
     done = subprocess.run([CLI, "--multirun", "scene=floc_shear", "duration=0.002", "seed=0,1",
                            "observers.progress=false", "observers.figure=false",
                            "hydra.sweep.dir=sweep"], cwd=folder, capture_output=True,
                           text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    write_atomic(framework.collect(folder / "sweep"), folder / "sweep.nc")
+    write_atomic(biofilm_ib.collect(folder / "sweep"), folder / "sweep.nc")
     return folder
 
 

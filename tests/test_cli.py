@@ -17,8 +17,8 @@ import pytest
 import xarray as xr
 from interruptions import interrupt_at, kill_after_first_checkpoint
 
-import framework
-from framework import checkpoint
+import biofilm_ib
+from biofilm_ib import checkpoint
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 QUIET = ["observers.progress=false", "observers.figure=false"]
@@ -65,13 +65,13 @@ def test_bad_input_is_one_line_exit_2_and_no_folder(tmp_path, args, text):
 
 
 def test_the_api_says_the_same_line_for_a_misspelt_or_renamed_key():
-    from framework.errors import ConfigError
+    from biofilm_ib.errors import ConfigError
 
     with pytest.raises(ConfigError, match=r"^scene.domian.Nx: unknown setting; did you mean "
                                           r"scene.domain.Nx\?"):
-        framework.compose(["scene.domian.Nx=64"])
+        biofilm_ib.compose(["scene.domian.Nx=64"])
     with pytest.raises(ConfigError, match="now observers.metrics.interval"):
-        framework.compose(["output.metrics_interval=0.01"])
+        biofilm_ib.compose(["output.metrics_interval=0.01"])
 
 
 def test_a_bad_value_in_a_sweep_stops_it_before_any_job_runs(tmp_path):
@@ -86,7 +86,7 @@ def test_a_bad_value_in_a_sweep_stops_it_before_any_job_runs(tmp_path):
 def test_version():
     done = subprocess.run([CLI, "--version"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0
-    from framework import __version__
+    from biofilm_ib import __version__
 
     assert done.stdout.startswith(f"biofilm-ib {__version__} (hydra-core 1.3.")
 
@@ -164,7 +164,7 @@ def requeue(signum, frame):  # what submitit's handler does: note the requeue, e
     Path("requeued").write_text(str(signum))
     sys.exit(-1)
 signal.signal(signal.SIGUSR1, requeue)
-from framework.cli import main
+from biofilm_ib.cli import main
 sys.argv = ["biofilm-ib", *sys.argv[1:]]
 main()
 """
@@ -198,7 +198,7 @@ def test_a_rerun_sweep_resumes_an_interrupted_job_and_skips_finished_ones(tmp_pa
     stamp = (tmp_path / "sweep" / "0" / "result.nc").stat().st_mtime_ns
     # job 1 interrupted half-way, as a preempted job would be: a checkpoint, a partial result
     interrupt_at(monkeypatch, 600)
-    partial = framework.run(framework.compose([*job_args, "spring.G=2"]), outdir=job,
+    partial = biofilm_ib.run(biofilm_ib.compose([*job_args, "spring.G=2"]), outdir=job,
                             progress=False)
     monkeypatch.undo()
     assert partial.attrs["complete"] == 0 and checkpoint.paths(job)

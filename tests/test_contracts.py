@@ -1,8 +1,8 @@
 """Contract tests, parametrised over the registry: every plugin of a family, built-in or newly
-registered, is held to what ``framework.protocols`` promises the moment it is registered.
+registered, is held to what ``biofilm_ib.protocols`` promises the moment it is registered.
 
 - solvers: a divergence-free result from any start; second order in ``h`` on start-up Couette
-  flow (against the series of ``framework.reference``); ``step`` first and ``centred_step``
+  flow (against the series of ``biofilm_ib.reference``); ``step`` first and ``centred_step``
   second order in ``dt``;
 - kernels: zeroth and first moments on the stencil the spreading operator uses;
 - spring laws: no force at rest, tension = dE/dl, per-link memory through a checkpoint;
@@ -24,15 +24,15 @@ import pytest
 import xarray as xr
 from interruptions import interrupt_at
 
-import framework
-from framework import checkpoint
-from framework.grid import Grid
-from framework.network import NetworkParams
-from framework.protocols import FluidProperties
-from framework.reference import couette_startup
-from framework.registry import available, default_registry
-from framework.schema import settings_parameters
-from framework.state import decode
+import biofilm_ib
+from biofilm_ib import checkpoint
+from biofilm_ib.grid import Grid
+from biofilm_ib.network import NetworkParams
+from biofilm_ib.protocols import FluidProperties
+from biofilm_ib.reference import couette_startup
+from biofilm_ib.registry import available, default_registry
+from biofilm_ib.schema import settings_parameters
+from biofilm_ib.state import decode
 
 REGISTRY = default_registry()
 NAMES = available()
@@ -46,10 +46,10 @@ def _interrupted_and_resumed(monkeypatch, overrides: list[str], outdir, step: in
     """Run ``overrides`` into ``outdir``, Ctrl-C at ``step``, resume from the checkpoint."""
     with monkeypatch.context() as patch:
         interrupt_at(patch, step)
-        partial = framework.run(framework.compose(overrides), outdir=outdir, progress=progress)
+        partial = biofilm_ib.run(biofilm_ib.compose(overrides), outdir=outdir, progress=progress)
     assert partial.attrs["complete"] == 0 and partial.attrs["steps"] == step
     assert (outdir / checkpoint.CHECKPOINT_NAME).exists()
-    resumed = framework.run(framework.compose(overrides + ["resume=true"]), outdir=outdir,
+    resumed = biofilm_ib.run(biofilm_ib.compose(overrides + ["resume=true"]), outdir=outdir,
                             progress=progress)
     assert resumed.attrs["resumed"] == 1 and resumed.attrs["complete"] == 1
     return resumed
@@ -307,18 +307,18 @@ def test_spring_law_memory_survives_a_checkpoint(name, tmp_path, monkeypatch):
     if not hasattr(_law(name), "initial_memory"):
         pytest.skip(f"spring law '{name}' keeps no per-link memory (no initial_memory)")
     overrides = FLOC + [f"spring={name}", *MEMORY_SETTINGS.get(name, [])]
-    reference = framework.run(framework.compose(overrides), progress=False)
+    reference = biofilm_ib.run(biofilm_ib.compose(overrides), progress=False)
     with monkeypatch.context() as patch:
         interrupt_at(patch, 20)
-        framework.run(framework.compose(overrides), outdir=tmp_path, progress=False)
+        biofilm_ib.run(biofilm_ib.compose(overrides), outdir=tmp_path, progress=False)
     with np.load(tmp_path / checkpoint.CHECKPOINT_NAME) as data:
         arrays = {k: data[k] for k in data.files}
     tree = decode(json.loads(arrays.pop(checkpoint.DESCRIPTION).tobytes().decode()), arrays)
     saved = tree["state"].links.memory
-    initial = framework.make_simulation(framework.compose(overrides)).state.links.memory
+    initial = biofilm_ib.make_simulation(biofilm_ib.compose(overrides)).state.links.memory
     assert saved.keys() == initial.keys() and saved
     assert any(not np.array_equal(saved[k], initial[k]) for k in saved)
-    resumed = framework.run(framework.compose(overrides + ["resume=true"]), outdir=tmp_path,
+    resumed = biofilm_ib.run(biofilm_ib.compose(overrides + ["resume=true"]), outdir=tmp_path,
                             progress=False)
     _same_result(reference, resumed)
 
@@ -375,12 +375,12 @@ def test_broken_links_stay_broken(name):
     some links here (strain: 7 of 23, force: 14); one without breaks none."""
     settings = _rule_settings(name)
     overrides = _shear_apart(name, settings) + ["observers.snapshots.interval=0.01", *QUIET]
-    ds = framework.run(framework.compose(overrides), progress=False)
+    ds = biofilm_ib.run(biofilm_ib.compose(overrides), progress=False)
     intact = ds.link_intact.values
     assert intact.shape[0] == 31  # t = 0, every 0.01 s, the end
     assert np.all(np.diff(intact.astype(int), axis=0) <= 0), "a broken link came back"
     broken = intact[-1] == 0
-    sim = framework.make_simulation(framework.compose(overrides))
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(overrides))
     (group,) = sim.mechanics.groups
     if not REGISTRY.get("breakage", name).breaks_links:
         assert group.rule is None and not broken.any()
@@ -416,7 +416,7 @@ def test_body_link_forces_obey_newtons_third_law(kind):
     additions bounds the sum by 2 n eps sum|T| (~2e-12 of it for 8000 links); 1e-11 of sum|T|
     holds that, and a force lost on any one link (~sum|T| / n_links = 1e-4 of it) fails."""
     overrides, _ = _body_scene(kind)
-    sim = framework.make_simulation(framework.compose(overrides))
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(overrides))
     assert {b.body.__class__ for b in sim.spec.bodies} == {REGISTRY.get("body", kind)}
     net = sim.network
     if any(b.body.attached for b in sim.spec.bodies):
@@ -438,7 +438,7 @@ def test_body_network_is_a_function_of_the_seed(kind):
     overrides, random = _body_scene(kind)
 
     def network(seed: int):
-        net = framework.make_simulation(framework.compose(overrides + [f"seed={seed}"])).network
+        net = biofilm_ib.make_simulation(biofilm_ib.compose(overrides + [f"seed={seed}"])).network
         return net.points, net.link_i, net.link_j, net.rest
 
     first, again, other = network(0), network(0), network(1)
@@ -473,19 +473,19 @@ def test_observer_record_survives_a_checkpoint(name, tmp_path, monkeypatch):
     overrides = list(overrides)
     if name != "figure":  # drawing is slow; the figure's own case draws it
         overrides.append("observers.figure=false")
-    cfg_observers = framework.compose(overrides).observers
+    cfg_observers = biofilm_ib.compose(overrides).observers
     if name not in cfg_observers:
         overrides.append(f"+observers={name}")
     built: list[tuple] = []
-    original = framework.api.build_observers
+    original = biofilm_ib.api.build_observers
 
     def recording(spec, run, registry, progress):
         observers = original(spec, run, registry, progress)
         built.append((run.sim, {o.name: o for o in observers}))
         return observers
 
-    monkeypatch.setattr(framework.api, "build_observers", recording)
-    reference = framework.run(framework.compose(overrides), progress=None)
+    monkeypatch.setattr(biofilm_ib.api, "build_observers", recording)
+    reference = biofilm_ib.run(biofilm_ib.compose(overrides), progress=None)
     resumed = _interrupted_and_resumed(monkeypatch, overrides, tmp_path, step, progress=None)
     (ref_sim, ref_obs), _, (res_sim, res_obs) = built
     assert name in ref_obs and name in res_obs

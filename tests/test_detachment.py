@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import framework
-from framework.api import build_observers
-from framework.observers import RunContext
-from framework.registry import default_registry
-from framework.simulation import StepReport
+import biofilm_ib
+from biofilm_ib.api import build_observers
+from biofilm_ib.observers import RunContext
+from biofilm_ib.registry import default_registry
+from biofilm_ib.simulation import StepReport
 
 QUICK = ["scene=conceptual", "duration=0.01", "observers.figure=false",
          "observers.progress=false"]
@@ -23,8 +23,8 @@ QUICK = ["scene=conceptual", "duration=0.01", "observers.figure=false",
 
 def _watched(overrides):
     """A simulation with its observers, started as a run would start them."""
-    cfg = framework.compose(QUICK + overrides)
-    sim = framework.make_simulation(cfg)
+    cfg = biofilm_ib.compose(QUICK + overrides)
+    sim = biofilm_ib.make_simulation(cfg)
     run = RunContext(sim=sim, outdir=None, config_text="", registry=default_registry())
     sim.observers = build_observers(sim.spec, run, default_registry(), progress=False)
     for observer in sim.observers:
@@ -92,7 +92,7 @@ def test_erosion_and_sloughing_are_split_by_the_size_threshold():
 
 def test_a_weakened_colony_logs_events_consistent_with_its_series(tmp_path):
     """The documented demonstration (experiment weak_colony), shortened to 0.6 s."""
-    ds = framework.run(framework.compose(["experiment=weak_colony", "duration=0.6"]),
+    ds = biofilm_ib.run(biofilm_ib.compose(["experiment=weak_colony", "duration=0.6"]),
                        outdir=tmp_path, progress=False)
     floor = ds.event_origin.values == "floor"
     assert floor.sum() >= 3 and (~floor).sum() >= 3  # erosion from the colony and the floc
@@ -115,7 +115,7 @@ def test_the_momentum_budget_of_the_walls_closes_at_steady_state():
     (the kernel's ghost reflection), per unit depth.  The discrete momentum balance is exact at
     steady state, so 1 % is the residual unsteadiness at t = 0.45 s (five H^2/nu), measured
     2e-4; the wall term is 6-7 % of the particles' force, so leaving it out fails the test."""
-    ds = framework.run(framework.compose(["scene=conceptual", "~scene.bodies.floc",
+    ds = biofilm_ib.run(biofilm_ib.compose(["scene=conceptual", "~scene.bodies.floc",
                                           "duration=0.45"]), progress=False)
     length = 600e-6
     final = ds.isel(time=-1)

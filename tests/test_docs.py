@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from framework import configdoc
-from framework.doc import doc_of
-from framework.families import FAMILIES
-from framework.schema import (
+from biofilm_ib import configdoc
+from biofilm_ib.doc import doc_of
+from biofilm_ib.families import FAMILIES
+from biofilm_ib.schema import (
     DomainSchema,
     FluidSchema,
     LidSchema,
@@ -28,7 +28,7 @@ REGISTRY = configdoc.builtin_registry()
 
 
 def test_the_config_reference_pages_are_what_the_code_makes():
-    """docs/config/ is generated (python -m framework.configdoc docs/config); regenerate it
+    """docs/config/ is generated (python -m biofilm_ib.configdoc docs/config); regenerate it
     when a setting changes."""
     for name, text in configdoc.pages(REGISTRY).items():
         committed = ROOT / "docs" / "config" / name
@@ -117,8 +117,8 @@ def test_the_joblib_default_on_the_hydra_page_is_the_launchers():
 
 
 def test_the_bodies_own_spring_law_is_documented_and_its_example_works():
-    from framework import api
-    from framework.config import resolve
+    from biofilm_ib import api
+    from biofilm_ib.config import resolve
 
     page = _page("scene.md")
     assert "## `scene.bodies.NAME.spring`" in page
@@ -135,7 +135,7 @@ def test_the_bodies_own_spring_law_is_documented_and_its_example_works():
 
 
 def test_the_metrics_schedule_reads_as_sentences():
-    from plugins.observers.metrics import SAMPLES
+    from biofilm_ib.plugins.observers.metrics import SAMPLES
 
     section = "## `observers.metrics`"
     interval = _row("observers.md", "interval", section)[4]

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import framework
-from framework.export import export, main
+import biofilm_ib
+from biofilm_ib.export import export, main
 
 meshio = pytest.importorskip("meshio")
 pytestmark = pytest.mark.filterwarnings("ignore:no immersed calibration:UserWarning")
@@ -52,7 +52,7 @@ def runs(tmp_path_factory):
     made = {}
     for name, overrides in RUNS.items():
         outdir = tmp_path_factory.mktemp(name)
-        framework.run(framework.compose([*overrides, *QUIET]), outdir=outdir, progress=False)
+        biofilm_ib.run(biofilm_ib.compose([*overrides, *QUIET]), outdir=outdir, progress=False)
         with xr.open_dataset(outdir / "result.nc") as src:
             ds = src.load()
         folder = outdir / "vtk"
@@ -370,7 +370,7 @@ def test_a_sweep_or_another_file_is_one_line_with_advice_that_applies(runs, tmp_
 
 def test_without_meshio_the_command_line_says_how_to_install_it(runs, tmp_path):
     path, _, _ = runs["couette"]
-    code = ("import sys; sys.modules['meshio'] = None; from framework.export import main; "
+    code = ("import sys; sys.modules['meshio'] = None; from biofilm_ib.export import main; "
             f"main([{str(path)!r}, {str(tmp_path / 'out')!r}])")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)

@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from framework import registry
-from framework.grid import Grid
-from framework.protocols import FluidProperties
-from framework.reference import channel_mode_rate, couette_startup, taylor_green, taylor_green_rate
-from plugins.fluid.fft import FFTSolver
-from plugins.fluid.projection_adi import ProjectionADISolver
+from biofilm_ib import registry
+from biofilm_ib.grid import Grid
+from biofilm_ib.plugins.fluid.fft import FFTSolver
+from biofilm_ib.plugins.fluid.projection_adi import ProjectionADISolver
+from biofilm_ib.protocols import FluidProperties
+from biofilm_ib.reference import channel_mode_rate, couette_startup, taylor_green, taylor_green_rate
 
 H = 300e-6  # m
 NU = 1.004e-6  # m^2/s

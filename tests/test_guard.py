@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-import framework
-from framework import checkpoint
-from framework.api import make_simulation
-from framework.errors import SimulationUnstable
+import biofilm_ib
+from biofilm_ib import checkpoint
+from biofilm_ib.api import make_simulation
+from biofilm_ib.errors import SimulationUnstable
 
 QUIET = ["observers.figure=false", "observers.progress=false"]
 #: the conceptual scene at the paper's raw stiffness (G ~ 56 Pa) on a coarser grid
@@ -18,7 +18,7 @@ STIFF = ["scene=conceptual", "spring.k_over_d0=66.75", "scene.domain.Nx=64", "sc
 
 def _stopped(overrides: list[str], outdir=None) -> SimulationUnstable:
     with pytest.raises(SimulationUnstable) as info:
-        framework.run(framework.compose(overrides), outdir)
+        biofilm_ib.run(biofilm_ib.compose(overrides), outdir)
     return info.value
 
 
@@ -31,7 +31,7 @@ def test_too_stiff_for_dt_stops_within_a_few_steps_and_resumes_with_the_suggeste
     assert step <= 10
     assert "resume=true" in text and checkpoint.paths(tmp_path)
     # the kept state goes on with the suggested step to the end, stable
-    ds = framework.run(framework.compose([*STIFF, "duration=0.01", "resume=true",
+    ds = biofilm_ib.run(biofilm_ib.compose([*STIFF, "duration=0.01", "resume=true",
                                           f"dt={error.suggested_dt}"]), tmp_path)
     assert ds.attrs["complete"] == 1 and float(ds.time[-1]) == pytest.approx(0.01)
     assert ds.attrs["resumed"] == 1
@@ -56,14 +56,14 @@ def test_a_ceiling_too_fast_for_dt_is_a_cfl_stop():
 
 
 def test_particles_pushed_through_the_floor_stop_the_run():
-    sim = make_simulation(framework.compose(["scene=floc_shear", "dt=2.5e-4", *QUIET]))
+    sim = make_simulation(biofilm_ib.compose(["scene=floc_shear", "dt=2.5e-4", *QUIET]))
     sim.state.positions[0, -1] = -2.0 * sim.grid.h  # more than a cell below the floor
     with pytest.raises(SimulationUnstable, match="left the domain through the floor"):
         sim.advance()
 
 
 def test_a_stable_run_is_left_alone():
-    ds = framework.run(framework.compose(["scene=conceptual", "dt=auto", "duration=0.02",
+    ds = biofilm_ib.run(biofilm_ib.compose(["scene=conceptual", "dt=auto", "duration=0.02",
                                           "scene.domain.Nx=64", "scene.domain.Nz=32",
                                           "scene.network.d0=10e-6", *QUIET]))
     assert ds.attrs["complete"] == 1

@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 from hydra.errors import HydraException
 
-import framework
-from framework.cli import one_line
-from framework.config import ConfigWarning, resolve
-from framework.errors import ConfigError
-from framework.registry import default_registry
+import biofilm_ib
+from biofilm_ib.cli import one_line
+from biofilm_ib.config import ConfigWarning, resolve
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.registry import default_registry
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 
@@ -56,7 +56,7 @@ CASES = [
 @pytest.mark.parametrize("overrides, message", CASES, ids=[" ".join(c[0]) for c in CASES])
 def test_each_bad_setting_gives_one_line_naming_it(overrides, message):
     with pytest.raises(ConfigError) as info:
-        resolve(framework.compose(["scene=conceptual", *overrides]), default_registry())
+        resolve(biofilm_ib.compose(["scene=conceptual", *overrides]), default_registry())
     text = str(info.value)
     assert message in text
     assert "\n" not in text
@@ -72,23 +72,23 @@ def test_each_bad_setting_gives_one_line_naming_it(overrides, message):
 def test_settings_a_plugin_refuses_give_one_line_naming_them(overrides, message):
     """Checked where the plugin is built, before the first step."""
     with pytest.raises(ConfigError) as info:
-        framework.run(framework.compose(["scene=conceptual", "duration=0.001", *overrides]),
+        biofilm_ib.run(biofilm_ib.compose(["scene=conceptual", "duration=0.001", *overrides]),
                       progress=False)
     assert message in str(info.value) and "\n" not in str(info.value)
 
 
 def test_unknown_group_option_lists_the_known_ones():
     with pytest.raises(HydraException) as info:
-        framework.compose(["kernel=peskin5"])
+        biofilm_ib.compose(["kernel=peskin5"])
     line = one_line(info.value)
     assert "peskin3, peskin4" in line and "\n" not in line
 
 
 def test_grey_zone_and_unused_settings_warn():
     with pytest.warns(ConfigWarning, match="lets some fluid through"):
-        resolve(framework.compose(["scene.network.d0=10e-6"]), default_registry())
+        resolve(biofilm_ib.compose(["scene.network.d0=10e-6"]), default_registry())
     with pytest.warns(ConfigWarning, match="spring.G=5.0 is unused"):
-        resolve(framework.compose(["scene=couette", "spring.G=5"]), default_registry())
+        resolve(biofilm_ib.compose(["scene=couette", "spring.G=5"]), default_registry())
 
 
 @pytest.mark.parametrize("args, text", [

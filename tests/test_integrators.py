@@ -21,15 +21,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import framework
-from framework.registry import available, default_registry
+import biofilm_ib
+from biofilm_ib.registry import available, default_registry
 
 MEMBRANE = ["scene=relaxing_ellipse", "scene.domain.Nx=32", "scene.domain.Nz=32",
             "duration=0.1"]
 
 
 def _positions(overrides: list[str]) -> np.ndarray:
-    sim = framework.make_simulation(framework.compose(overrides))
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(overrides))
     sim.run()
     return sim.state.positions
 
@@ -56,7 +56,7 @@ def test_order_on_a_floc_in_shear(name, dt, duration, expected):
 def test_midpoint_is_stable_where_euler_is_on_the_floc():
     """The predictor uses the previous step's mean velocity, not Crank-Nicolson's alternating
     end-of-step velocity (plugins/integrators/midpoint.py): stable at the scene's dt x 4."""
-    sim = framework.make_simulation(framework.compose(["scene=floc_shear", "integrator=midpoint",
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(["scene=floc_shear", "integrator=midpoint",
                                                        "dt=1e-3", "duration=0.05"]))
     sim.run()
     forces = sim.state_forces()

@@ -5,7 +5,7 @@ integrator, observer, body, shape), every method of ``Simulation`` (its phases),
 ``SpreadingOperator``, ``LinkMechanics`` and ``ForceEvaluation``, and the framework functions
 that do body and link work (``link_geometry``, ``link_forces``, ``floor_anchors``,
 ``connectivity``) is wrapped to record its calls, each call with the recorded calls it ran
-inside.  A short run of each scene (``framework.run``, with its observers) is then held to the
+inside.  A short run of each scene (``biofilm_ib.run``, with its observers) is then held to the
 list of what that scene leaves out:
 
 - a pure-fluid scene (``couette``): no kernel, spreading operator, spring law, breakage rule,
@@ -35,16 +35,16 @@ from typing import Any
 
 import pytest
 
-import framework
-import framework.network
-import framework.simulation
-import plugins.observers.detachment
-import plugins.observers.snapshots
-from framework.families import FAMILIES
-from framework.ib import SpreadingOperator
-from framework.links import LinkMechanics
-from framework.registry import default_registry
-from framework.simulation import ForceEvaluation, Simulation
+import biofilm_ib
+import biofilm_ib.network
+import biofilm_ib.plugins.observers.detachment
+import biofilm_ib.plugins.observers.snapshots
+import biofilm_ib.simulation
+from biofilm_ib.families import FAMILIES
+from biofilm_ib.ib import SpreadingOperator
+from biofilm_ib.links import LinkMechanics
+from biofilm_ib.registry import default_registry
+from biofilm_ib.simulation import ForceEvaluation, Simulation
 
 #: small grids and ten steps of an explicit dt: the whole file runs in a few seconds
 SMALL = ["scene.domain.Nx=32", "scene.domain.Nz=16", "dt=2.5e-4", "duration=0.0025"]
@@ -137,7 +137,7 @@ def install(recorder: Recorder, monkeypatch: pytest.MonkeyPatch) -> None:
             if inspect.isclass(cls):
                 targets.setdefault(cls, f"{family}:{name}")  # one label per class (disk/sphere)
     framework_classes = [Simulation, SpreadingOperator, LinkMechanics, ForceEvaluation]
-    guard = getattr(framework.simulation, "Guard", None)  # the step's watch, where there is one
+    guard = getattr(biofilm_ib.simulation, "Guard", None)  # the step's watch, where there is one
     if inspect.isclass(guard):
         framework_classes.append(guard)
     for cls in framework_classes:
@@ -147,11 +147,11 @@ def install(recorder: Recorder, monkeypatch: pytest.MonkeyPatch) -> None:
     for cls, name, func in originals:
         tag = _anchors_appended if (cls, name) == (Simulation, "points") else None
         monkeypatch.setattr(cls, name, recorder.wrap(f"{targets[cls]}.{name}", func, tag))
-    functions = [(framework.simulation, "link_geometry", "network.link_geometry"),
-                 (framework.simulation, "link_forces", "network.link_forces"),
-                 (framework.network, "floor_anchors", "network.floor_anchors"),
-                 (plugins.observers.detachment, "connectivity", "metrics.connectivity"),
-                 (plugins.observers.snapshots, "connectivity", "metrics.connectivity")]
+    functions = [(biofilm_ib.simulation, "link_geometry", "network.link_geometry"),
+                 (biofilm_ib.simulation, "link_forces", "network.link_forces"),
+                 (biofilm_ib.network, "floor_anchors", "network.floor_anchors"),
+                 (biofilm_ib.plugins.observers.detachment, "connectivity", "metrics.connectivity"),
+                 (biofilm_ib.plugins.observers.snapshots, "connectivity", "metrics.connectivity")]
     for module, name, label in functions:
         monkeypatch.setattr(module, name, recorder.wrap(label, getattr(module, name)))
 
@@ -164,12 +164,12 @@ def _anchors_appended(args: tuple, result: Any) -> str | None:
 def run_recorded(scene: str, monkeypatch: pytest.MonkeyPatch,
                  extra: tuple[str, ...] = ()) -> tuple[Recorder, Any]:
     """A ten-step run of ``scene`` (with its observers, kept in memory) under a recorder."""
-    cfg = framework.compose([*SCENES[scene], *SMALL, *extra])
+    cfg = biofilm_ib.compose([*SCENES[scene], *SMALL, *extra])
     recorder = Recorder()
     install(recorder, monkeypatch)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ds = framework.run(cfg, outdir=None, progress=False)
+        ds = biofilm_ib.run(cfg, outdir=None, progress=False)
     monkeypatch.undo()
     assert int(ds.attrs["steps"]) == 10
     return recorder, ds

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from framework import registry
-from framework.calibration import slab_modulus
-from framework.grid import Grid
-from framework.network import (
+from biofilm_ib import registry
+from biofilm_ib.calibration import slab_modulus
+from biofilm_ib.grid import Grid
+from biofilm_ib.network import (
     LatticeBody,
     NetworkParams,
     build_network,
@@ -88,7 +88,7 @@ def test_different_seed_different_network():
 
 
 # --- stress-free start -------------------------------------------------------------------------
-@pytest.mark.filterwarnings("ignore::framework.errors.ConfigWarning")  # cutoff 1.7: uncalibrated
+@pytest.mark.filterwarnings("ignore::biofilm_ib.errors.ConfigWarning")  # cutoff 1.7: uncalibrated
 def test_rest_lengths_are_initial_distances_and_tensions_vanish():
     params = NetworkParams(d0=1.0)  # the paper's perturbation 0.8 and the default cutoff
     net = build_network(_scene(), params, GRID, np.random.default_rng(3))

@@ -21,9 +21,9 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from framework.calibration import slab_modulus, stiffness_matrix
-from framework.grid import Grid
-from framework.network import (
+from biofilm_ib.calibration import slab_modulus, stiffness_matrix
+from biofilm_ib.grid import Grid
+from biofilm_ib.network import (
     LatticeBody,
     NetworkParams,
     build_network,
@@ -31,7 +31,7 @@ from framework.network import (
     link_geometry,
     make_shape,
 )
-from framework.registry import default_registry
+from biofilm_ib.registry import default_registry
 
 TOL = 1e-12  # O(10) lengths: round-off only
 SQ2 = np.sqrt(2.0)
@@ -186,7 +186,7 @@ def test_fcc_cutoff_1_8_shear_modulus():
 
 
 def test_calibration_slab_fcc_nearest_neighbours():
-    """framework.calibration.slab_modulus against C = 1/sqrt(2), and 7/sqrt(2) with the third
+    """biofilm_ib.calibration.slab_modulus against C = 1/sqrt(2), and 7/sqrt(2) with the third
     shell (cutoff 1.8).  Its slab is a whole number of cube edges wide (7 x 7, cells of half an
     edge), so the periodic lattice has no seam and an unperturbed lattice deforms affinely:
     exact but for the 1e-9 kappa regularisation of floppy modes and the fit (measured 1.5e-7;

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from framework import protocols
-from framework.families import FAMILIES
-from framework.protocols import OPTIONAL, member
+from biofilm_ib import protocols
+from biofilm_ib.families import FAMILIES
+from biofilm_ib.protocols import OPTIONAL, member
 
 ROOT = Path(__file__).resolve().parent.parent
 DECLARED = {name for members in OPTIONAL.values() for name in members}

@@ -10,7 +10,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-import framework.api
+import biofilm_ib.api
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -24,17 +24,20 @@ def _folders(top: str, suffix: str) -> set[str]:
 def test_every_source_and_config_folder_is_a_listed_package():
     setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     listed = set(setuptools["packages"])
-    assert setuptools["package-dir"] == {"framework.configs": "configs"}
-    code = _folders("framework", ".py") | _folders("plugins", ".py")
-    configs = {"framework." + name for name in _folders("configs", ".yaml")
+    assert setuptools["package-dir"] == {"biofilm_ib": "framework",
+                                         "biofilm_ib.configs": "configs",
+                                         "biofilm_ib.plugins": "plugins"}
+    code = ({name.replace("framework", "biofilm_ib", 1) for name in _folders("framework", ".py")}
+            | {"biofilm_ib." + name for name in _folders("plugins", ".py")})
+    configs = {"biofilm_ib." + name for name in _folders("configs", ".yaml")
                | _folders("configs", ".png")}
     assert code | configs <= listed, sorted((code | configs) - listed)
     assert {"*.yaml", "*.png"} <= set(setuptools["package-data"]["*"])
 
 
 def test_the_configs_are_found_through_the_package():
-    assert Path(framework.api.CONFIG_DIR, "config.yaml").is_file()
-    assert Path(framework.api.CONFIG_DIR).resolve() == (ROOT / "configs").resolve()
+    assert Path(biofilm_ib.api.CONFIG_DIR, "config.yaml").is_file()
+    assert Path(biofilm_ib.api.CONFIG_DIR).resolve() == (ROOT / "configs").resolve()
 
 
 def test_importing_a_leaf_module_does_not_import_hydra_xarray_or_pandas():
@@ -43,20 +46,46 @@ def test_importing_a_leaf_module_does_not_import_hydra_xarray_or_pandas():
     import subprocess
     import sys
 
-    code = ("import sys, framework.grid, framework.protocols; "
+    code = ("import sys, biofilm_ib.grid, biofilm_ib.protocols; "
             "print(sorted(m for m in ('hydra', 'xarray', 'pandas', 'omegaconf') "
             "if m in sys.modules))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"
-    api = subprocess.run([sys.executable, "-c", "import framework; print(callable("
-                          "framework.compose), framework.__version__ != '')"],
+    api = subprocess.run([sys.executable, "-c", "import biofilm_ib; print(callable("
+                          "biofilm_ib.compose), biofilm_ib.__version__ != '')"],
                          capture_output=True, text=True, timeout=60)
     assert api.stdout.split() == ["True", "True"], api.stderr
-    # the submodule framework.collect, once imported, does not hide the function collect
-    clash = subprocess.run([sys.executable, "-c", "import framework.collect, framework; "
-                            "from framework.collect import to_frame; "
-                            "print(callable(framework.collect), framework.to_frame is to_frame)"],
+    # the submodule biofilm_ib.collect, once imported, does not hide the function collect
+    clash = subprocess.run([sys.executable, "-c", "import biofilm_ib.collect, biofilm_ib; "
+                            "from biofilm_ib.collect import to_frame; "
+                            "print(callable(biofilm_ib.collect), biofilm_ib.to_frame is to_frame)"],
                            capture_output=True, text=True, timeout=60)
     assert clash.stdout.split() == ["True", "True"], clash.stderr
+
+
+def test_a_folder_with_its_own_plugins_and_framework_packages_changes_nothing(tmp_path):
+    """Research folders often hold packages called ``plugins`` or ``framework``; the project
+    lives in the one namespace ``biofilm_ib``, so neither the API nor the command line sees
+    them (before the namespace, the registry found no built-in plugin from such a folder)."""
+    import subprocess
+    import sys
+
+    for name in ("plugins", "framework"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "__init__.py").write_text(
+            f"raise ImportError('the folder’s own {name} package was imported')\n")
+    code = ("import biofilm_ib\n"
+            "from biofilm_ib.registry import default_registry\n"
+            "print(default_registry().available()['solver'])\n"
+            "biofilm_ib.check(biofilm_ib.compose(['duration=0.005']))\n")
+    api = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=120)
+    assert api.returncode == 0, api.stderr
+    assert api.stdout.strip() == "['fft', 'projection_adi']"
+    cli = subprocess.run([Path(sys.executable).parent / "biofilm-ib", "duration=0.005",
+                          "observers.progress=false", "hydra.run.dir=run"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=300)
+    assert cli.returncode == 0, cli.stderr
+    assert (tmp_path / "run" / "result.nc").stat().st_size > 0

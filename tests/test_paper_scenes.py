@@ -14,9 +14,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-import framework
-from framework.errors import ConfigError, ConfigWarning
-from plugins.shapes.silhouette import Silhouette
+import biofilm_ib
+from biofilm_ib.errors import ConfigError, ConfigWarning
+from biofilm_ib.plugins.shapes.silhouette import Silhouette
 
 QUIET = ["observers.figure=false", "observers.progress=false"]
 
@@ -130,10 +130,10 @@ def test_a_silhouette_in_2d_and_a_bad_box_are_refused(tmp_path):
 def test_the_paper_scenes_run_draw_and_export(tmp_path, scene, overrides):
     """Each shipped scene, a few steps long: its result file and figure, then the plot and
     export commands on that file (their content is tested in test_plots and test_export)."""
-    cfg = framework.compose([f"scene={scene}", *overrides, "observers.progress=false"])
+    cfg = biofilm_ib.compose([f"scene={scene}", *overrides, "observers.progress=false"])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConfigWarning)  # the mushroom's uncalibrated cutoff
-        ds = framework.run(cfg, outdir=tmp_path)
+        ds = biofilm_ib.run(cfg, outdir=tmp_path)
     assert (tmp_path / "result.nc").is_file() and (tmp_path / "figure.png").is_file()
     names = ds.particle_body.attrs["flag_meanings"].split()
     if scene == "mushroom":
@@ -154,26 +154,26 @@ def test_the_paper_scenes_run_draw_and_export(tmp_path, scene, overrides):
 
 
 def test_a_missing_mushroom_image_names_its_setting():
-    cfg = framework.compose(["scene=mushroom", "scene.bodies.mushroom.shape.front=nope.png",
+    cfg = biofilm_ib.compose(["scene=mushroom", "scene.bodies.mushroom.shape.front=nope.png",
                              *QUIET])
     with pytest.raises(ConfigError, match=r"scene.bodies.mushroom.shape.front='nope.png'"):
-        framework.make_simulation(cfg)
+        biofilm_ib.make_simulation(cfg)
 
 
 def test_the_tip_observer_against_positions_and_hookean_energy():
     """Tip displacement is the mean displacement of the body's highest particles, and the
     stored energy is sum k/2 (l - l0)^2 over the body's intact links, recomputed here from the
     result's final positions."""
-    cfg = framework.compose(["scene=streamer", "duration=0.01", "dt=5e-4",
+    cfg = biofilm_ib.compose(["scene=streamer", "duration=0.01", "dt=5e-4",
                              "observers.tip.top=4", "observers.snapshots.times=null",
                              "observers.checkpoint=false", *QUIET])
-    sim = framework.make_simulation(cfg)
+    sim = biofilm_ib.make_simulation(cfg)
     net = sim.network
     streamer = net.body_names.index("streamer")
     members = np.flatnonzero(net.body == streamer)
     tip = members[np.argsort(net.positions[members, 1])[-4:]]
     start = net.positions[tip].mean(axis=0)
-    ds = framework.run(cfg)
+    ds = biofilm_ib.run(cfg)
     assert ds.attrs["tip_body"] == "streamer"
     assert ds["tip_displacement_x"].isel(time=0) == 0.0
     final = ds["position"].isel(snapshot_time=-1).values
@@ -191,7 +191,7 @@ def test_the_tip_observer_against_positions_and_hookean_energy():
 
 
 def test_the_tip_observer_names_an_unknown_body():
-    cfg = framework.compose(["scene=streamer", "duration=0.001", "observers.tip.body=stem",
+    cfg = biofilm_ib.compose(["scene=streamer", "duration=0.001", "observers.tip.body=stem",
                              *QUIET])
     with pytest.raises(ConfigError, match="observers.tip.body='stem': no such body"):
-        framework.check(cfg)
+        biofilm_ib.check(cfg)

@@ -1,4 +1,4 @@
-"""Periodic directions and 3D runs through the Python API (framework.compose + framework.run).
+"""Periodic directions and 3D runs through the Python API (biofilm_ib.compose + biofilm_ib.run).
 
 Reference answers do not come from our code: exact symmetries (a shift by whole cells along a
 periodic direction commutes with every operator, so the run must be the same run, shifted, to
@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import framework
-from framework.reference import channel_mode_rate, couette_backward_euler, couette_startup
-from framework.registry import available
+import biofilm_ib
+from biofilm_ib.reference import channel_mode_rate, couette_backward_euler, couette_startup
+from biofilm_ib.registry import available
 
 SOLVERS = available()["solver"]
 # the 3D scenes use the free-network calibration and say so; expected here
@@ -54,7 +54,7 @@ def _overrides_3d(center_xy: tuple[float, float], extra: tuple[str, ...] = (),
 
 
 def _run(overrides: list[str]):
-    return framework.run(framework.compose(overrides))
+    return biofilm_ib.run(biofilm_ib.compose(overrides))
 
 
 # --- a shift by whole cells gives the same run, shifted -----------------------------------------
@@ -176,12 +176,12 @@ def test_3d_startup_couette_through_the_api() -> None:
     n_steps = 64
     dt = t_end / n_steps
     assert NU * dt / h**2 == pytest.approx(0.4, rel=1e-12)
-    cfg = framework.compose([
+    cfg = biofilm_ib.compose([
         "scene=couette3d", f"scene.domain.Lx={4 * h}", f"scene.domain.Ly={4 * h}",
         "scene.domain.Nx=4", "scene.domain.Ny=4", f"scene.domain.Nz={nz}", f"dt={dt}",
         f"duration={t_end}", f"observers.snapshots.interval={t_end}", "observers.progress=false",
         "observers.figure=false", "solver=fft"])
-    ds = framework.run(cfg)
+    ds = biofilm_ib.run(cfg)
     assert ds.attrs["dimensions"] == 3 and ds.attrs["steps"] == n_steps
     assert ds.velocity_y.dims == ("snapshot_time", "z", "y", "x")
     assert ds.sizes["y"] == 4 and ds.sizes["z"] == nz

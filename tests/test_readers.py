@@ -1,4 +1,4 @@
-"""``framework.readers``: what a file is, and one line for a file that is not what was asked
+"""``biofilm_ib.readers``: what a file is, and one line for a file that is not what was asked
 for.  Small hand-made netCDF files stand for results and sweeps: the reader goes by the
 attributes alone, so no run is needed."""
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from framework import readers
-from framework.readers import ReaderError, kind_of, open_result
+from biofilm_ib import readers
+from biofilm_ib.readers import ReaderError, kind_of, open_result
 
 PLOT, EXPORT = "biofilm-ib-plot", "biofilm-ib-export"
 

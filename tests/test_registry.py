@@ -7,10 +7,10 @@ import types
 import numpy as np
 import pytest
 
-import framework
-from framework import registry
-from framework.errors import ConfigError
-from framework.hookspecs import hookimpl
+import biofilm_ib
+from biofilm_ib import registry
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.hookspecs import hookimpl
 
 FAMILIES = {
     "solver": {"fft", "projection_adi"},
@@ -65,13 +65,13 @@ def test_get_returns_the_builtin_implementations():
 def test_every_family_of_the_table_has_its_hook_and_group():
     """The table in framework/families.py is the only declaration: hooks, registry entries and
     generated config nodes all follow from it."""
-    from framework import hookspecs
-    from framework.families import FAMILIES as TABLE
+    from biofilm_ib import hookspecs
+    from biofilm_ib.families import FAMILIES as TABLE
 
     assert set(registry.available()) == set(TABLE)
     for family in TABLE.values():
         assert hasattr(hookspecs, family.hook), family.hook
-    cfg = framework.compose(["integrator=midpoint", "kernel=peskin3"])
+    cfg = biofilm_ib.compose(["integrator=midpoint", "kernel=peskin3"])
     assert cfg.integrator.name == "midpoint" and set(cfg.observers) >= {"metrics", "figure"}
 
 
@@ -81,8 +81,8 @@ def test_the_written_hookspecs_are_the_families_table():
     family's protocol and the constructor's context arguments."""
     import inspect
 
-    from framework import hookspecs
-    from framework.families import FAMILIES as TABLE
+    from biofilm_ib import hookspecs
+    from biofilm_ib.families import FAMILIES as TABLE
 
     specs = {name for name, obj in vars(hookspecs).items() if inspect.isfunction(obj)
              and hasattr(obj, f"{hookspecs.PROJECT}_spec")}
@@ -104,7 +104,7 @@ class ScaledKernel:
         self.stretch = stretch
 
     def phi(self, r):
-        from plugins.kernels.peskin4 import Peskin4
+        from biofilm_ib.plugins.kernels.peskin4 import Peskin4
 
         return Peskin4().phi(np.asarray(r) / self.stretch) / self.stretch
 
@@ -117,16 +117,16 @@ class ScaledKernelPlugin:
 
 def test_kernel_settings_reach_the_kernel():
     reg = _registry(ScaledKernelPlugin())
-    cfg = framework.compose(["scene=floc_shear", "kernel=scaled", "kernel.stretch=1.0",
+    cfg = biofilm_ib.compose(["scene=floc_shear", "kernel=scaled", "kernel.stretch=1.0",
                              "duration=5e-4"], registry=reg)
-    sim = framework.make_simulation(cfg, reg)
+    sim = biofilm_ib.make_simulation(cfg, reg)
     assert isinstance(sim.kernel, ScaledKernel) and sim.kernel.stretch == 1.0
-    cfg = framework.compose(["scene=floc_shear", "kernel=scaled", "kernel.stretch=0.9",
+    cfg = biofilm_ib.compose(["scene=floc_shear", "kernel=scaled", "kernel.stretch=0.9",
                              "duration=5e-4"], registry=reg)
-    assert framework.make_simulation(cfg, reg).kernel.stretch == 0.9
+    assert biofilm_ib.make_simulation(cfg, reg).kernel.stretch == 0.9
     with pytest.raises(ConfigError, match="kernel.strech: unknown setting; did you mean "
                                           "stretch\\? allowed here: name, stretch"):
-        framework.make_simulation(framework.compose(["kernel=scaled", "+kernel.strech=2"],
+        biofilm_ib.make_simulation(biofilm_ib.compose(["kernel=scaled", "+kernel.strech=2"],
                                                     registry=reg), reg)
 
 

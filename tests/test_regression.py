@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import framework
+import biofilm_ib
 
 REFERENCE = Path(__file__).resolve().parent / "regression" / "euler_reference.npz"
 CASES = {
@@ -36,7 +36,7 @@ def _relative(a: np.ndarray, b: np.ndarray) -> float:
 def test_euler_reproduces_the_results_before_the_reshaping(case):
     with np.load(REFERENCE) as ref:
         reference = {k.split(".", 1)[1]: ref[k] for k in ref.files if k.startswith(case + ".")}
-    sim = framework.make_simulation(framework.compose(CASES[case] + ["integrator=euler"]))
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(CASES[case] + ["integrator=euler"]))
     sim.run()
     state = sim.state
     np.testing.assert_array_equal(state.links.alive, reference["alive"])

@@ -12,9 +12,9 @@ import pytest
 import xarray as xr
 from interruptions import interrupt_at, kill_after_first_checkpoint
 
-import framework
-from framework import checkpoint
-from framework.output import write_atomic
+import biofilm_ib
+from biofilm_ib import checkpoint
+from biofilm_ib.output import write_atomic
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 RUN = ["scene=floc_shear", "duration=0.2", "observers.checkpoint.interval=0.02",
@@ -33,7 +33,7 @@ def _same_result(a: xr.Dataset, b: xr.Dataset) -> None:
 
 
 def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
-    framework.run(framework.compose(RUN), outdir=tmp_path / "ref", progress=False)
+    biofilm_ib.run(biofilm_ib.compose(RUN), outdir=tmp_path / "ref", progress=False)
     with xr.open_dataset(tmp_path / "ref" / "result.nc") as ref:  # both read back from disk
         reference = ref.load()
     run_dir = tmp_path / "killed"
@@ -50,15 +50,15 @@ def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
 
 def test_ctrl_c_writes_an_incomplete_result_and_a_checkpoint_that_resumes(tmp_path,
                                                                           monkeypatch):
-    cfg = framework.compose(RUN)
-    reference = framework.run(cfg, progress=False)
+    cfg = biofilm_ib.compose(RUN)
+    reference = biofilm_ib.run(cfg, progress=False)
     interrupt_at(monkeypatch, 150)
-    partial = framework.run(cfg, outdir=tmp_path, progress=False)
+    partial = biofilm_ib.run(cfg, outdir=tmp_path, progress=False)
     assert partial.attrs["complete"] == 0 and partial.attrs["steps"] == 150
     with xr.open_dataset(tmp_path / "result.nc") as on_disk:
         assert on_disk.attrs["complete"] == 0
     monkeypatch.undo()
-    resumed = framework.run(framework.compose(RUN + ["resume=true"]), outdir=tmp_path,
+    resumed = biofilm_ib.run(biofilm_ib.compose(RUN + ["resume=true"]), outdir=tmp_path,
                             progress=False)
     _same_result(reference, resumed)
 
@@ -69,27 +69,27 @@ def test_resumed_state_carries_law_solver_and_integrator_memory(tmp_path, monkey
     links.  None of it is named by the checkpoint code, and the resumed run is identical."""
     run = RUN + ["integrator=midpoint", "spring=jeffreys", "spring.relaxation_time=0.05",
                  "spring.viscosity=2e-4", "breakage.factor=1.1", "duration=0.1"]
-    cfg = framework.compose(run)
-    reference = framework.run(cfg, progress=False)
+    cfg = biofilm_ib.compose(run)
+    reference = biofilm_ib.run(cfg, progress=False)
     assert int(reference.broken_links[-1]) > 0  # the run does break links
     interrupt_at(monkeypatch, 170)
-    framework.run(cfg, outdir=tmp_path, progress=False)
+    biofilm_ib.run(cfg, outdir=tmp_path, progress=False)
     monkeypatch.undo()
     arrays = np.load(tmp_path / checkpoint.CHECKPOINT_NAME)
     names = " ".join(arrays.files)
     for memory in ("previous_length", "pressure", "advection_0", "particle_velocity"):
         assert memory in names, memory
-    resumed = framework.run(framework.compose(run + ["resume=true"]), outdir=tmp_path,
+    resumed = biofilm_ib.run(biofilm_ib.compose(run + ["resume=true"]), outdir=tmp_path,
                             progress=False)
     _same_result(reference, resumed)
 
 
 def test_resume_refuses_a_checkpoint_of_another_config(tmp_path, monkeypatch):
     interrupt_at(monkeypatch, 10)
-    framework.run(framework.compose(RUN), outdir=tmp_path, progress=False)
+    biofilm_ib.run(biofilm_ib.compose(RUN), outdir=tmp_path, progress=False)
     monkeypatch.undo()
-    with pytest.raises(framework.errors.ConfigError, match="different config"):
-        framework.run(framework.compose(RUN + ["resume=true", "spring.G=2"]), outdir=tmp_path,
+    with pytest.raises(biofilm_ib.errors.ConfigError, match="different config"):
+        biofilm_ib.run(biofilm_ib.compose(RUN + ["resume=true", "spring.G=2"]), outdir=tmp_path,
                       progress=False)
 
 
@@ -98,8 +98,8 @@ def test_a_failed_write_leaves_the_previous_file(tmp_path, monkeypatch):
     previous complete file, leaves no partial one, and is one OutputError line."""
     import errno
 
-    from framework import files
-    from framework.errors import OutputError
+    from biofilm_ib import files
+    from biofilm_ib.errors import OutputError
 
     path = tmp_path / "result.nc"
     write_atomic(xr.Dataset({"a": ("t", np.arange(3.0))}), path)
@@ -139,7 +139,7 @@ def test_a_checkpoint_that_cannot_be_written_is_one_line_naming_the_last_one(tmp
     reason and the checkpoint that is still there; the earlier checkpoint is untouched."""
     import errno
 
-    from framework.errors import OutputError
+    from biofilm_ib.errors import OutputError
 
     path = tmp_path / checkpoint.CHECKPOINT_NAME
     checkpoint.write(path, {"step": 1, "x": np.arange(4.0)})

@@ -22,10 +22,10 @@ import pytest
 import xarray as xr
 from interruptions import interrupt_at
 
-import framework
-from framework import api, checkpoint
-from framework.collect import COMPLETE, FAILED, verdict
-from framework.errors import ConfigWarning
+import biofilm_ib
+from biofilm_ib import api, checkpoint
+from biofilm_ib.collect import COMPLETE, FAILED, verdict
+from biofilm_ib.errors import ConfigWarning
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 COLLECT = str(Path(sys.executable).with_name("biofilm-ib-collect"))
@@ -51,9 +51,9 @@ def test_a_failed_sweep_re_run_into_its_folder_is_collected_as_complete(tmp_path
     again = _cli([*sweep, "dt=4e-5"], tmp_path)
     assert again.returncode == 0, again.stderr
     assert not any((tmp_path / "sweep" / n / "error.txt").exists() for n in "01")
-    ds = framework.collect(tmp_path / "sweep")
+    ds = biofilm_ib.collect(tmp_path / "sweep")
     assert list(ds.status.values) == [COMPLETE, COMPLETE]
-    table = framework.to_frame(ds)
+    table = biofilm_ib.to_frame(ds)
     assert table["broken_links"].notna().all() and (table["dt_used"] == 4e-5).all()
 
 
@@ -79,17 +79,17 @@ def test_an_attempt_with_another_config_clears_the_old_result_before_it_fails(tm
 
 # --- the step is data --------------------------------------------------------------------------
 def test_every_result_records_the_step_it_took_and_what_chose_it():
-    auto = framework.run(framework.compose([*FLOC, "duration=0.01"]), progress=False)
+    auto = biofilm_ib.run(biofilm_ib.compose([*FLOC, "duration=0.01"]), progress=False)
     assert auto.time_step.attrs["units"] == "s"
     assert auto.time_step_bound.values.tolist() == ["stiffness"]
     assert float(auto.time_step[0]) == pytest.approx(auto.attrs["dt"], rel=1e-15)
-    given = framework.run(framework.compose([*FLOC, "duration=0.002", "dt=5e-5"]),
+    given = biofilm_ib.run(biofilm_ib.compose([*FLOC, "duration=0.002", "dt=5e-5"]),
                           progress=False)
     assert given.time_step.values.tolist() == [5e-5]
     assert given.time_step_bound.values.tolist() == ["given"]
     # a lid schedule that speeds up: a piece per advective bound (the step that lands on a
     # switch already sees the next speed, so the faster step starts one piece early)
-    pieces = framework.run(framework.compose(
+    pieces = biofilm_ib.run(biofilm_ib.compose(
         ["scene=couette", "duration=0.02", "~scene.lid.U", "scene.lid.times=[0,0.01,0.015]",
          "scene.lid.values=[0.05,0.05,0.2]", *QUIET]), progress=False)
     assert pieces.time_step_start.values.tolist() == [0.0, 0.01]
@@ -103,7 +103,7 @@ def test_a_sweep_whose_jobs_take_different_steps_says_so_before_the_first_job(tm
     assert done.returncode == 0, done.stderr
     warning = [line for line in done.stderr.splitlines() if "take different time steps" in line]
     assert len(warning) == 1 and "stiffness bound" in warning[0] and " dt=" in warning[0]
-    table = framework.to_frame(framework.collect(tmp_path / "sweep"))
+    table = biofilm_ib.to_frame(biofilm_ib.collect(tmp_path / "sweep"))
     assert table["dt_used"].nunique() == 2 and set(table["dt_bound"]) == {"stiffness"}
     pinned = _cli(["--multirun", *FLOC, "duration=0.001", "spring.G=20,60", "dt=1e-5",
                    "hydra.sweep.dir=pinned"], tmp_path)
@@ -113,14 +113,14 @@ def test_a_sweep_whose_jobs_take_different_steps_says_so_before_the_first_job(tm
 def test_a_given_dt_far_above_the_links_bound_is_warned_about_before_the_run():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ConfigWarning)
-        api.check(framework.compose([*FLOC, "dt=0.002"]))
+        api.check(biofilm_ib.compose([*FLOC, "dt=0.002"]))
     lines = [str(w.message) for w in caught if issubclass(w.category, ConfigWarning)]
     assert len(lines) == 1 and "stiffness bound" in lines[0] and "dt: auto would take" in lines[0]
     ratio = float(lines[0].split(" is ", 1)[1].split(" x ", 1)[0])
     assert ratio > 10  # 2 ms against a bound of about 0.08 ms
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ConfigWarning)
-        api.check(framework.compose([*FLOC, "dt=2e-5"]))
+        api.check(biofilm_ib.compose([*FLOC, "dt=2e-5"]))
     assert not [w for w in caught if "stiffness bound" in str(w.message)]
 
 
@@ -144,7 +144,7 @@ def test_the_collector_keeps_every_run_on_its_own_samples(ragged_sweep):
     sweep, results = ragged_sweep
     own = [results[r].time.values for r in (0, 1)]
     assert own[0].size != own[1].size  # the defect needs different axes
-    ds = framework.collect(sweep)
+    ds = biofilm_ib.collect(sweep)
     assert ds.time.dims == ("run", "sample") and ds.attrs["featureType"] == "timeSeries"
     for r in (0, 1):
         t = ds.time.values[r]
@@ -153,7 +153,7 @@ def test_the_collector_keeps_every_run_on_its_own_samples(ragged_sweep):
         assert np.isnan(t[n:]).all()
         np.testing.assert_array_equal(ds.broken_links.values[r, :n],
                                       results[r].broken_links.values)
-    frame = framework.to_frame(ds, at="all")
+    frame = biofilm_ib.to_frame(ds, at="all")
     assert len(frame) == own[0].size + own[1].size and frame["time"].notna().all()
     assert frame.groupby("run")["time"].max().tolist() == [0.01, 0.01]
 
@@ -161,7 +161,7 @@ def test_the_collector_keeps_every_run_on_its_own_samples(ragged_sweep):
 def test_the_collector_interpolates_onto_common_times_on_request(ragged_sweep):
     sweep, results = ragged_sweep
     times = np.linspace(0.0, 0.01, 11)
-    ds = framework.collect(sweep, times=times)
+    ds = biofilm_ib.collect(sweep, times=times)
     assert ds.time.dims == ("time",) and ds.attrs["time_layout"] == "interpolated"
     for r in (0, 1):
         src = results[r]
@@ -192,10 +192,10 @@ def test_a_resume_may_change_what_only_displays(tmp_path, monkeypatch):
     differently is the same run."""
     run = [*FLOC, "dt=4e-5", "observers.checkpoint.wall_interval=0"]
     interrupt_at(monkeypatch, 40)
-    partial = framework.run(framework.compose(run), outdir=tmp_path, progress=False)
+    partial = biofilm_ib.run(biofilm_ib.compose(run), outdir=tmp_path, progress=False)
     assert partial.attrs["complete"] == 0 and checkpoint.paths(tmp_path)
     monkeypatch.undo()
-    resumed = framework.run(framework.compose([*run, "observers.progress=true",
+    resumed = biofilm_ib.run(biofilm_ib.compose([*run, "observers.progress=true",
                                                "observers.figure=true", "resume=true"]),
                             outdir=tmp_path, progress=False)
     assert resumed.attrs["complete"] == 1 and resumed.attrs["resumed"] == 1
@@ -205,7 +205,7 @@ def test_a_resume_may_change_what_only_displays(tmp_path, monkeypatch):
 def test_the_resume_command_names_the_program_as_it_was_started(tmp_path, monkeypatch):
     """Started by a relative path, not found on PATH: the command says that path; started
     by a name PATH finds: the name."""
-    from framework.cli import program
+    from biofilm_ib.cli import program
 
     (tmp_path / "bin").mkdir()
     shutil.copy(CLI, tmp_path / "bin" / "biofilm-ib")

@@ -18,7 +18,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-import framework
+import biofilm_ib
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 COLLECT = str(Path(sys.executable).with_name("biofilm-ib-collect"))
@@ -40,7 +40,7 @@ def sweep_2x2(tmp_path_factory):
 
 
 def test_the_collector_gathers_a_sweep_with_typed_settings_and_statuses(sweep_2x2):
-    ds = framework.collect(sweep_2x2)
+    ds = biofilm_ib.collect(sweep_2x2)
     assert ds.sizes["run"] == 4 and list(ds.run.values) == [0, 1, 2, 3]
     assert list(ds["spring.G"].values) == [1, 1, 100, 100]
     assert ds.dt.dtype == float and list(ds.dt.values) == [2.5e-4, 2e-5, 2.5e-4, 2e-5]
@@ -62,8 +62,8 @@ def test_the_collector_gathers_a_sweep_with_typed_settings_and_statuses(sweep_2x
 
 
 def test_to_frame_gives_one_row_per_run_or_per_run_and_time(sweep_2x2):
-    ds = framework.collect(sweep_2x2)
-    final = framework.to_frame(ds)
+    ds = biofilm_ib.collect(sweep_2x2)
+    final = biofilm_ib.to_frame(ds)
     assert list(final.columns[:5]) == ["run", "spring.G", "dt", "status", "error"]
     for column in ("first_detachment_time", "detached_fraction", "eroded_fraction",
                    "sloughed_fraction", "peak_anchor_force", "broken_links",
@@ -74,11 +74,11 @@ def test_to_frame_gives_one_row_per_run_or_per_run_and_time(sweep_2x2):
     assert final.loc[final.status == "failed", "detached_fraction"].isna().all()
     table = final.groupby("spring.G")["wall_clock_seconds"].count()  # what a user would do
     assert table.to_dict() == {1: 2, 100: 1}
-    every = framework.to_frame(ds, at="all")
+    every = biofilm_ib.to_frame(ds, at="all")
     assert len(every) == 41 + 251 + 251  # each complete run's own samples; none of the failed
     assert {"run", "time", "spring.G", "elastic_energy"} <= set(every)
     with pytest.raises(ValueError, match="allowed are"):
-        framework.to_frame(ds, at="last")
+        biofilm_ib.to_frame(ds, at="last")
 
 
 def test_to_frame_has_each_attached_body_s_detachment(tmp_path):
@@ -88,7 +88,7 @@ def test_to_frame_has_each_attached_body_s_detachment(tmp_path):
                            "observers.figure=false", "spring.G=1,2", "hydra.sweep.dir=sweep"],
                           cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    final = framework.to_frame(framework.collect(tmp_path / "sweep"))
+    final = biofilm_ib.to_frame(biofilm_ib.collect(tmp_path / "sweep"))
     for body in ("streamer", "left", "right"):
         assert final[f"detachment_time_{body}"].isna().all()
         assert final[f"detached_fraction_{body}"].tolist() == [0.0, 0.0]
@@ -125,7 +125,7 @@ def test_a_missing_job_is_reported_and_the_command_writes_the_file(sweep_2x2, tm
 def test_the_parallel_and_cluster_launchers_run_a_sweep(tmp_path, launcher):
     path, done = _sweep(tmp_path, f"hydra/launcher={launcher}", "spring.G=1,2", "dt=2.5e-4")
     assert done.returncode == 0, done.stderr
-    ds = framework.collect(path)
+    ds = biofilm_ib.collect(path)
     assert list(ds.status.values) == ["complete", "complete"]
     assert list(ds["spring.G"].values) == [1, 2]
     assert "step/s" not in done.stderr and "it/s" not in done.stderr  # no progress bars
@@ -157,7 +157,7 @@ def test_a_timed_out_submitit_job_is_requeued_and_resumes_from_its_checkpoint(tm
     assert done.returncode == 0, done.stderr
     log = (path / "0" / "biofilm-ib.log").read_text()
     assert "interrupted (SIGUSR2)" in log and "resuming from" in log
-    ds = framework.collect(path)
+    ds = biofilm_ib.collect(path)
     assert list(ds.status.values) == ["complete", "complete"]
     reference = subprocess.run([CLI, *job, "spring.G=1", "observers.progress=false",
                                 "hydra.run.dir=reference"], cwd=tmp_path, capture_output=True,

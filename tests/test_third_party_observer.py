@@ -21,8 +21,8 @@ import pytest
 import xarray as xr
 from interruptions import kill_after_first_checkpoint
 
-from framework import checkpoint
-from framework.state import decode
+from biofilm_ib import checkpoint
+from biofilm_ib.state import decode
 
 PACKAGE = Path(__file__).resolve().parent / "third_party" / "summit_observer"
 BIN = Path(sys.executable).parent

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from framework.network import NetworkParams
-from framework.registry import available, get
+from biofilm_ib.network import NetworkParams
+from biofilm_ib.registry import available, get
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "docs" / "example_plugin"
 BIN = Path(sys.executable).parent

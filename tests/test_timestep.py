@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-import framework
-from framework import timestep
-from framework.api import make_simulation
-from framework.errors import ConfigError
+import biofilm_ib
+from biofilm_ib import timestep
+from biofilm_ib.api import make_simulation
+from biofilm_ib.errors import ConfigError
 
 QUIET = ["observers.figure=false", "observers.progress=false"]
 
@@ -44,7 +44,7 @@ def test_stiffness_bound_is_the_scalar_model_limit(mass, drag, monkeypatch):
 def test_stiffness_load_of_a_zero_rest_length_membrane():
     # every point of a closed zero-rest-length membrane has two links of stiffness kappa (dT/dl
     # = kappa, and T / l = kappa too): the load is 2 kappa = 2 K / ds exactly
-    sim = make_simulation(framework.compose(["scene=relaxing_ellipse", "dt=auto", *QUIET]))
+    sim = make_simulation(biofilm_ib.compose(["scene=relaxing_ellipse", "dt=auto", *QUIET]))
     ds = sim.network.d0  # the point spacing: about half a cell, a whole number of points
     kappa = 1.0 / ds
     assert timestep.stiffness_load(sim) == pytest.approx(2.0 * kappa, rel=1e-6)
@@ -53,14 +53,14 @@ def test_stiffness_load_of_a_zero_rest_length_membrane():
 def test_stiffness_load_ignores_compressed_and_vanishing_links():
     # nearly coincident particles: a compressed link's geometric term is negative (no
     # stiffening), and a stress-free link of vanishing length has only its axial stiffness
-    sim = make_simulation(framework.compose(["scene=relaxing_ellipse", "dt=auto", *QUIET]))
+    sim = make_simulation(biofilm_ib.compose(["scene=relaxing_ellipse", "dt=auto", *QUIET]))
     base = timestep.stiffness_load(sim)
     sim.state.positions[1] = sim.state.positions[0] + 1e-9 * sim.network.d0
     assert timestep.stiffness_load(sim) == pytest.approx(base, rel=1e-3)
 
 
 def test_auto_takes_the_smallest_bound_times_the_safety_factor():
-    sim = make_simulation(framework.compose(["scene=conceptual", "dt=auto", *QUIET]))
+    sim = make_simulation(biofilm_ib.compose(["scene=conceptual", "dt=auto", *QUIET]))
     f, g = sim.spec.fluid, sim.grid
     stiff = timestep.stiffness_bound(timestep.stiffness_load(sim), f.rho * f.nu, f.rho, g.h, 2,
                                      g.lengths[-1])
@@ -72,7 +72,7 @@ def test_auto_takes_the_smallest_bound_times_the_safety_factor():
 
 
 def test_a_given_dt_overrides_auto():
-    sim = make_simulation(framework.compose(["scene=conceptual", "dt=1e-4", *QUIET]))
+    sim = make_simulation(biofilm_ib.compose(["scene=conceptual", "dt=1e-4", *QUIET]))
     assert not sim.time_step.auto and sim.dt == 1e-4
 
 
@@ -81,7 +81,7 @@ def test_auto_is_recomputed_when_the_ceiling_speed_changes():
     # resolution bound (duration / 100); the piece that ends on the speed-up, and the fast one
     # (merged with it), take the advective bound (2 nu / U^2 = 8 us) of 0.5 m/s (the step that
     # lands on a switch already sees the next speed)
-    cfg = framework.compose(["scene=couette", "dt=auto", "duration=0.004", "scene.lid.U=null",
+    cfg = biofilm_ib.compose(["scene=couette", "dt=auto", "duration=0.004", "scene.lid.U=null",
                              "scene.lid.times=[0,0.001,0.002]",
                              "scene.lid.values=[1e-3,1e-3,0.5]",
                              "observers.metrics.interval=0.0005", *QUIET])
@@ -91,7 +91,7 @@ def test_auto_is_recomputed_when_the_ceiling_speed_changes():
     assert sim.time_step.starts == (0.0, 0.001)
     assert first == pytest.approx(sim.spec.duration / timestep.MIN_STEPS)
     assert second == pytest.approx(timestep.SAFETY * min(h / 0.5, 2 * nu / 0.5**2))
-    ds = framework.run(cfg)
+    ds = biofilm_ib.run(cfg)
     # the output times stay exact across the changes of step
     np.testing.assert_allclose(ds.time.values, np.arange(9) * 5e-4, rtol=0, atol=1e-15)
     # each output interval: its full steps and one shortened to land on the output time
@@ -102,12 +102,12 @@ def test_auto_is_recomputed_when_the_ceiling_speed_changes():
 def test_after_a_slow_down_the_step_keeps_the_fast_bound():
     # the flow still runs at the old ceiling speed just after the lid slows: the guard would
     # stop a step taken from the slow lid alone (measured: CFL 3 two steps after the switch)
-    cfg = framework.compose(["scene=couette", "dt=auto", "duration=0.004", "scene.lid.U=null",
+    cfg = biofilm_ib.compose(["scene=couette", "dt=auto", "duration=0.004", "scene.lid.U=null",
                              "scene.lid.times=[0,0.002]", "scene.lid.values=[0.5,1e-3]", *QUIET])
     sim = make_simulation(cfg)
     assert len(sim.time_step.values) == 1  # one piece: the fast bound throughout
     assert sim.dt == pytest.approx(timestep.SAFETY * 2 * sim.spec.fluid.nu / 0.5**2)
-    assert framework.run(cfg).attrs["complete"] == 1
+    assert biofilm_ib.run(cfg).attrs["complete"] == 1
 
 
 @pytest.mark.parametrize("value, words", [("fast", "allowed are 'auto'"),
@@ -115,5 +115,5 @@ def test_after_a_slow_down_the_step_keeps_the_fast_bound():
                                           ("10", "must not exceed duration")])
 def test_bad_dt_is_refused_in_one_line(value, words):
     with pytest.raises(ConfigError, match=words) as info:
-        framework.api.check(framework.compose(["scene=couette", f"dt={value}"]))
+        biofilm_ib.api.check(biofilm_ib.compose(["scene=couette", f"dt={value}"]))
     assert "dt=" in str(info.value) and "\n" not in str(info.value)

@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import framework
-from framework.calibration import layer_modulus
-from framework.metrics import connectivity
+import biofilm_ib
+from biofilm_ib.calibration import layer_modulus
+from biofilm_ib.metrics import connectivity
 
 
 def _rotation_angle(p0: np.ndarray, p: np.ndarray) -> float:
@@ -31,12 +31,12 @@ def test_free_floc_in_shear_translates_with_the_fluid_and_spins_at_half_the_shea
     # The floc is set in a channel twice the scene's height (wall effects on its spin fall
     # from 5 % at H = 100 um to under 1 %) and made stiffer (G = 10 Pa: its deformation,
     # mu shear_rate / G, changes the spin by 0.1 %), so that what is measured is the IB floc.
-    cfg = framework.compose(["scene=floc_shear", "scene.network.perturbation=0",
+    cfg = biofilm_ib.compose(["scene=floc_shear", "scene.network.perturbation=0",
                              "observers.snapshots.interval=0.01", "scene.domain.H=200e-6",
                              "scene.domain.Lx=400e-6", "scene.domain.Nx=128",
                              "scene.domain.Nz=64", "scene.lid.U=2e-3", "spring.G=10",
                              "scene.bodies.floc.shape.center=[200e-6,100e-6]"])
-    ds = framework.run(cfg, progress=False)
+    ds = biofilm_ib.run(cfg, progress=False)
     H, U = cfg.scene.domain.H, cfg.scene.lid.U
     t = ds.snapshot_time.values
     p = ds.position.values
@@ -68,12 +68,12 @@ def test_attached_layer_shear_modulus_matches_the_requested_one(d0, nx, nz):
     # of its steady value (the random network's slow modes); different realisations of the
     # network scatter by ~4 % (std) about the calibrated mean.  The issue asks for 10 %.
     G = 1.0
-    cfg = framework.compose([
+    cfg = biofilm_ib.compose([
         "scene=shear_layer", "duration=0.12", "observers.snapshots.interval=0.12",
         f"spring.G={G}", "scene.domain.Lx=400e-6", f"scene.domain.Nx={nx}",
         f"scene.domain.Nz={nz}", f"scene.network.d0={d0}",
         "scene.bodies.layer.shape.upper=[400e-6,40e-6]"])
-    ds = framework.run(cfg, progress=False)
+    ds = biofilm_ib.run(cfg, progress=False)
     measured = layer_modulus(ds, layer_height=40e-6)
     gap = cfg.scene.domain.H - 40e-6
     # the stress is that of Couette flow across the gap above the (nearly still) layer
@@ -83,7 +83,7 @@ def test_attached_layer_shear_modulus_matches_the_requested_one(d0, nx, nz):
 
 
 def test_conceptual_scene_has_the_papers_counts():
-    sim = framework.make_simulation(framework.compose(["scene=conceptual"]))
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(["scene=conceptual"]))
     net = sim.network
     assert abs(net.n_particles / 920 - 1) < 0.10
     assert abs(net.n_particle_links / 4651 - 1) < 0.10

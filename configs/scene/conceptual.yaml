@@ -2,7 +2,7 @@
 # Figure 2 of Alpkvist & Klapper: a rectangular colony attached to the floor and a free
 # circular floc, in a channel sheared by its ceiling.  920 +- 10 % particles and 4651 +- 10 %
 # links at the defaults (d0 = 5 um, cutoff 1.8 d0).  Re = U H / nu = 0.3: advection is kept.
-# dt: auto (the top config's): half the explicit springs' stiffness bound (framework.timestep).
+# dt: auto (the top config's): half the explicit springs' stiffness bound (biofilm_ib.timestep).
 # The floc, at ~0.6 mm/s, passes over the colony by t ~ 0.6 s.
 duration: 1.5
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.hookspecs import hookimpl
-from framework.network import NetworkParams
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.network import NetworkParams
 
 
 class Stiffening:

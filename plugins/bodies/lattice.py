@@ -2,7 +2,7 @@
 
 The shape (``shape: {kind: ..., ...}``, a ``shape`` plugin) is filled with a triangular (2D) or
 FCC (3D) lattice of spacing ``d0``, perturbed, linked within the cutoff, and anchored to the
-floor when ``attached`` (``framework.network.fill_lattice``).  The network settings are the
+floor when ``attached`` (``biofilm_ib.network.fill_lattice``).  The network settings are the
 scene's (``scene.network``), each one overridable for this body under ``network:``.
 
 Checked before any run: the body lies inside the domain and a kernel half-width clear of the
@@ -18,11 +18,11 @@ from typing import Annotated
 
 import numpy as np
 
-from framework.config import check_network
-from framework.doc import Doc
-from framework.errors import ConfigError, ConfigWarning
-from framework.hookspecs import hookimpl
-from framework.network import BodyPiece, BuildContext, NetworkParams, fill_lattice, lattice_nodes
+from biofilm_ib.config import check_network
+from biofilm_ib.doc import Doc
+from biofilm_ib.errors import ConfigError, ConfigWarning
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.network import BodyPiece, BuildContext, NetworkParams, fill_lattice, lattice_nodes
 
 #: Network spacing limits, in kernel supports (4 h for peskin4, 3 h for peskin3).  Beyond one
 #: support the kernels of neighbouring lattice sites no longer overlap: the fluid between them

@@ -19,10 +19,10 @@ from typing import Annotated
 
 import numpy as np
 
-from framework.doc import Doc
-from framework.errors import ConfigError
-from framework.hookspecs import hookimpl
-from framework.network import BodyPiece, BuildContext, NetworkParams, distances
+from biofilm_ib.doc import Doc
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.network import BodyPiece, BuildContext, NetworkParams, distances
 
 #: samples of the curve per point, for placing the points equally in arc length
 OVERSAMPLING = 64

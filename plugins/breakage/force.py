@@ -14,10 +14,10 @@ from typing import Annotated
 
 import numpy as np
 
-from framework.doc import Doc
-from framework.hookspecs import hookimpl
-from framework.network import NetworkParams
-from framework.protocols import SpringLaw
+from biofilm_ib.doc import Doc
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.network import NetworkParams
+from biofilm_ib.protocols import SpringLaw
 
 
 class ForceBreakage:

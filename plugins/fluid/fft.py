@@ -9,7 +9,7 @@ Chorin's (non-incremental) projection, both solved exactly,
 where ``b`` carries the moving ceiling through the ghost value ``u_ghost = 2 U - u``.
 
 The time-centred step (integrator ``midpoint``): Crank-Nicolson viscosity, Adams-Bashforth
-advection and an incremental pressure correction (``framework.operators.centred_increment``),
+advection and an incremental pressure correction (``biofilm_ib.operators.centred_increment``),
 
     (I - a L) u* = (I + a L) u^n + dt (f^{n+1/2} / rho - N^{n+1/2} - G p^{n-1/2} / rho)
                    + 2 a b(U^{n+1}),       a = nu dt / 2,
@@ -25,7 +25,7 @@ with the odd reflection about the wall half a cell away, by DST-II; ``w`` on the
 z-faces, with Dirichlet walls on the faces, by DST-I; and the pressure correction, with
 homogeneous Neumann walls, by DCT-II.  Every mode has eigenvalue ``-(4/h^2) sum_d
 sin^2(theta_d / 2)``.  So each solve is one forward transform, a division by a table computed
-once per (grid, dt) and one inverse transform (``framework.spectral``, shared with
+once per (grid, dt) and one inverse transform (``biofilm_ib.spectral``, shared with
 ``projection_adi``); ``D u^{n+1}`` is zero to round-off.
 """
 
@@ -36,19 +36,19 @@ from typing import Annotated
 
 import numpy as np
 
-from framework.doc import Doc
-from framework.errors import ConfigError
-from framework.grid import Grid
-from framework.hookspecs import hookimpl
-from framework.operators import (
+from biofilm_ib.doc import Doc
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.grid import Grid
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.operators import (
     centred_increment,
     divergence,
     explicit_increment,
     laplacian,
     update_pressure,
 )
-from framework.protocols import FluidProperties
-from framework.spectral import NORMAL, TANGENTIAL, Projection, Spectral
+from biofilm_ib.protocols import FluidProperties
+from biofilm_ib.spectral import NORMAL, TANGENTIAL, Projection, Spectral
 
 #: step sizes whose solve tables are kept (a run uses one, plus the few shortened steps that
 #: land on output times)
@@ -65,7 +65,7 @@ class FFTSolver:
     """
 
     #: the first-order step's backward-Euler viscosity damps a stiff network's grid-scale modes
-    #: (framework.timestep.links_bound)
+    #: (biofilm_ib.timestep.links_bound)
     viscous_drag = 1.0
 
     def __init__(self, grid: Grid, fluid: FluidProperties,

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.hookspecs import hookimpl
-from framework.simulation import Simulation, StepReport
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.simulation import Simulation, StepReport
 
 NO_LINKS = np.zeros(0, dtype=np.int64)
 
@@ -29,7 +29,7 @@ class Euler:
     """
 
     order = 1
-    #: the reference of the links' step bound (framework.timestep.links_bound)
+    #: the reference of the links' step bound (biofilm_ib.timestep.links_bound)
     stiff_step_factor = 1.0
 
     def step(self, sim: Simulation, dt: float) -> StepReport:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.hookspecs import hookimpl
+from biofilm_ib.hookspecs import hookimpl
 
 
 class Peskin3:

@@ -4,11 +4,11 @@ Every ``interval`` seconds of simulated time (0: not on this schedule) and every
 ``wall_interval`` seconds of wall-clock time (0: not on that one), and when the run is
 interrupted (Ctrl-C, SIGTERM); the one it replaces is kept as ``checkpoint.previous.npz``; both
 are removed once the complete result is written.  ``resume=true`` continues
-from it (``framework.checkpoint``).  A run kept in memory (no run folder) writes none, but
+from it (``biofilm_ib.checkpoint``).  A run kept in memory (no run folder) writes none, but
 lands on the same times (its steps do not depend on having a folder).
 
 It also keeps, in memory, a copy of the run taken every ``keep_every`` steps or more (more when
-copying would cost over 1 % of the run's time).  When the guard (``framework.guard``) stops an
+copying would cost over 1 % of the run's time).  When the guard (``biofilm_ib.guard``) stops an
 unstable run, the last copy taken at least ``keep_every`` steps before the stop (the unstable
 mode was still small then) is written as the checkpoint, and the error says how to continue
 from it with a smaller step: ``resume=true dt=...``.
@@ -21,11 +21,11 @@ import time
 from pathlib import Path
 from typing import Annotated
 
-from framework import checkpoint
-from framework.doc import Doc
-from framework.errors import SimulationUnstable
-from framework.hookspecs import hookimpl
-from framework.observers import (
+from biofilm_ib import checkpoint
+from biofilm_ib.doc import Doc
+from biofilm_ib.errors import SimulationUnstable
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.observers import (
     FAILED,
     INTERRUPTED,
     AnyOf,
@@ -36,7 +36,7 @@ from framework.observers import (
     RunContext,
     Schedule,
 )
-from framework.simulation import Simulation
+from biofilm_ib.simulation import Simulation
 
 #: copying the run for the guard may cost at most this fraction of the stepping time
 KEEP_BUDGET = 0.01

@@ -1,7 +1,7 @@
 """``detachment``: the detachment event log, and the detachment series.
 
 After every step that broke links, the intact link graph is split into its pieces
-(``framework.metrics.connectivity``) and compared with the pieces before:
+(``biofilm_ib.metrics.connectivity``) and compared with the pieces before:
 
 - a piece of the biomass that had a path of intact links to the floor and has lost its last
   one has *detached* (origin ``floor``);
@@ -32,12 +32,12 @@ from typing import Annotated
 import numpy as np
 import xarray as xr
 
-from framework.doc import Doc
-from framework.grid import wrap
-from framework.hookspecs import hookimpl
-from framework.metrics import connectivity
-from framework.observers import EverySteps, Observer, RunContext
-from framework.simulation import Simulation
+from biofilm_ib.doc import Doc
+from biofilm_ib.grid import wrap
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.metrics import connectivity
+from biofilm_ib.observers import EverySteps, Observer, RunContext
+from biofilm_ib.simulation import Simulation
 
 FLOOR, FREE = "floor", "free body"
 EROSION, SLOUGHING = "erosion", "sloughing"

@@ -1,7 +1,7 @@
-"""``figure``: ``figure.png`` of the final state in the run folder (``framework.plots``).
+"""``figure``: ``figure.png`` of the final state in the run folder (``biofilm_ib.plots``).
 
 Drawn from the result file once it is written (complete and interrupted runs alike), with
-``framework.plots.default_figure``: in 2D the flow speed, streamlines, particles, intact links
+``biofilm_ib.plots.default_figure``: in 2D the flow speed, streamlines, particles, intact links
 and anchors of the last snapshot, after the paper's Figure 2; in 3D the particles and links
 beside the slices of flow speed and force density (Figure 4).  The same figure is
 ``biofilm-ib-plot outputs/.../result.nc``.  Without a run folder nothing is drawn.
@@ -13,11 +13,11 @@ import io
 import logging
 from pathlib import Path
 
-from framework.errors import OutputError
-from framework.files import write_bytes_atomic
-from framework.hookspecs import hookimpl
-from framework.observers import Observer, RunContext
-from framework.simulation import Simulation
+from biofilm_ib.errors import OutputError
+from biofilm_ib.files import write_bytes_atomic
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.observers import Observer, RunContext
+from biofilm_ib.simulation import Simulation
 
 FIGURE_NAME = "figure.png"
 DPI = 150
@@ -39,7 +39,7 @@ class Figure(Observer):
             return
         import xarray as xr
 
-        from framework import plots  # matplotlib only where a figure is drawn
+        from biofilm_ib import plots  # matplotlib only where a figure is drawn
 
         with xr.open_dataset(path) as opened:
             ds = opened.load()

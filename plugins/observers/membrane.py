@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.hookspecs import hookimpl
-from framework.observers import Observer, RunContext
-from framework.protocols import member
-from framework.simulation import Simulation
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.observers import Observer, RunContext
+from biofilm_ib.protocols import member
+from biofilm_ib.simulation import Simulation
 
 
 def polygon_area(points: np.ndarray) -> float:

@@ -20,12 +20,12 @@ from typing import Annotated
 import numpy as np
 import xarray as xr
 
-from framework import metrics
-from framework.doc import Doc
-from framework.grid import CHANNEL
-from framework.hookspecs import hookimpl
-from framework.observers import EverySteps, EveryTime, Observer, RunContext
-from framework.simulation import Simulation
+from biofilm_ib import metrics
+from biofilm_ib.doc import Doc
+from biofilm_ib.grid import CHANNEL
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.observers import EverySteps, EveryTime, Observer, RunContext
+from biofilm_ib.simulation import Simulation
 
 #: target number of samples when no interval is given
 SAMPLES = 200

@@ -12,9 +12,9 @@ import numpy as np
 from tqdm import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
-from framework.hookspecs import hookimpl
-from framework.observers import EverySteps, Observer, RunContext
-from framework.simulation import Simulation
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.observers import EverySteps, Observer, RunContext
+from biofilm_ib.simulation import Simulation
 
 #: redraws per run at most
 UPDATES = 500

@@ -17,12 +17,12 @@ from typing import Annotated
 import numpy as np
 import xarray as xr
 
-from framework import metrics
-from framework.doc import Doc
-from framework.hookspecs import hookimpl
-from framework.metrics import connectivity
-from framework.observers import AnyOf, AtTimes, EveryTime, Observer, RunContext, Schedule
-from framework.simulation import Simulation
+from biofilm_ib import metrics
+from biofilm_ib.doc import Doc
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.metrics import connectivity
+from biofilm_ib.observers import AnyOf, AtTimes, EveryTime, Observer, RunContext, Schedule
+from biofilm_ib.simulation import Simulation
 
 PRECISIONS = {"double": np.float64, "single": np.float32}
 

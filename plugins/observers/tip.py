@@ -14,11 +14,11 @@ from typing import Annotated
 
 import numpy as np
 
-from framework.doc import Doc
-from framework.errors import ConfigError
-from framework.hookspecs import hookimpl
-from framework.observers import Observer, RunContext
-from framework.simulation import Simulation
+from biofilm_ib.doc import Doc
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.observers import Observer, RunContext
+from biofilm_ib.simulation import Simulation
 
 
 class Tip(Observer):

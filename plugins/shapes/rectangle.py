@@ -6,9 +6,9 @@ from typing import Annotated
 
 import numpy as np
 
-from framework.doc import Doc
-from framework.hookspecs import hookimpl
-from framework.network import BuildContext
+from biofilm_ib.doc import Doc
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.network import BuildContext
 
 
 class Rectangle:

@@ -8,7 +8,7 @@ dashpot ``c`` on the link's stretching rate,
 the mechanical model the paper names as future work (Alpkvist & Klapper, "Conclusions"), in the
 form of Jeffreys (1929).  Settings in physical units: the network's shear modulus ``G`` (Pa) and
 ``viscosity`` (Pa s), mapped to ``kappa`` and ``c`` by the same measured network constant
-(``framework.calibration.per_link``, as ``hookean`` does), and the relaxation time
+(``biofilm_ib.calibration.per_link``, as ``hookean`` does), and the relaxation time
 ``relaxation_time`` = ``lambda`` (s; Shaw et al. 2004 measured about 18 minutes for biofilms).
 ``viscosity = 0`` leaves a Maxwell link.
 
@@ -35,10 +35,10 @@ from typing import Annotated
 
 import numpy as np
 
-from framework.calibration import per_link
-from framework.doc import Doc
-from framework.hookspecs import hookimpl
-from framework.network import NetworkParams
+from biofilm_ib.calibration import per_link
+from biofilm_ib.doc import Doc
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.network import NetworkParams
 
 
 def relaxation_weights(elapsed: float, relaxation_time: float) -> tuple[float, float]:

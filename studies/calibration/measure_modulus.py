@@ -1,7 +1,7 @@
 """Measure the network constant C = G d0**(dim-2) / kappa by the paper's block experiment.
 
 An attached layer spanning the periodic width (scene ``shear_layer``) is sheared by the ceiling
-until steady; ``framework.calibration.layer_modulus`` turns its strain and the ceiling stress into
+until steady; ``biofilm_ib.calibration.layer_modulus`` turns its strain and the ceiling stress into
 G.  The link stiffness is set directly (``spring.k_over_d0`` = kappa in 2D), so the measurement
 does not depend on any earlier calibration.  Also prints the free-network (static) estimate.
 
@@ -19,9 +19,9 @@ import argparse
 
 import numpy as np
 
-import framework
-from framework.calibration import layer_modulus, slab_modulus
-from framework.network import NetworkParams
+import biofilm_ib
+from biofilm_ib.calibration import layer_modulus, slab_modulus
+from biofilm_ib.network import NetworkParams
 
 
 def main() -> None:
@@ -38,12 +38,12 @@ def main() -> None:
     values = []
     print("seed  particles  tau (Pa)   strain     G (Pa)   C_immersed  C_free")
     for seed in args.seeds:
-        cfg = framework.compose([
+        cfg = biofilm_ib.compose([
             f"scene={args.scene}", f"seed={seed}", f"duration={args.duration}",
             f"spring.k_over_d0={args.kappa}", f"scene.network.perturbation={args.perturbation}",
             f"scene.network.cutoff={args.cutoff}", f"observers.snapshots.interval={args.duration}",
             "breakage=none", *args.overrides])
-        ds = framework.run(cfg, progress=False)
+        ds = biofilm_ib.run(cfg, progress=False)
         m = layer_modulus(ds, cfg.scene.bodies.layer.shape.upper[-1])
         c_immersed = m["G"] / args.kappa
         params = NetworkParams(d0=1.0, perturbation=args.perturbation, cutoff=args.cutoff)

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-import framework
+import biofilm_ib
 
 HERE = Path(__file__).resolve().parent
 SWEEP = HERE / "sweep"
@@ -43,7 +43,7 @@ def run_sweep(sweep_dir: Path) -> float:
 
 def table(sweep_dir: Path) -> pd.DataFrame:
     """One row per run: the settings, the load and the detachment summary."""
-    df = framework.to_frame(framework.collect(sweep_dir))
+    df = biofilm_ib.to_frame(biofilm_ib.collect(sweep_dir))
     df = df.rename(columns={"scene.lid.U": "U", "spring.G": "G", "breakage.factor": "factor"})
     df["tau_w"] = RHO * NU * df["U"] / H
     df["load"] = df["tau_w"] / df["G"]

@@ -21,8 +21,8 @@ import time
 
 import numpy as np
 
-import framework
-from framework.reference import equal_area_radius
+import biofilm_ib
+from biofilm_ib.reference import equal_area_radius
 
 SEMI_AXES = (0.35, 0.25**2 / 0.35)  # scene relaxing_ellipse (configs/scene/relaxing_ellipse.yaml)
 RADIUS = equal_area_radius(*SEMI_AXES)  # the circle of the ellipse's area, 0.25
@@ -41,12 +41,12 @@ def period(t: np.ndarray, signal: np.ndarray) -> float:
 def measure(n: int, integrator: str, duration: float = 3.0, solver: str = "fft",
             kernel: str = "peskin4") -> dict:
     """One run of the scene on an n x n grid; its area, period and radius, and the series."""
-    cfg = framework.compose(["scene=relaxing_ellipse", f"scene.domain.Nx={n}",
+    cfg = biofilm_ib.compose(["scene=relaxing_ellipse", f"scene.domain.Nx={n}",
                              f"scene.domain.Nz={n}", f"dt={0.016 / n}", f"duration={duration}",
                              f"integrator={integrator}", f"solver={solver}", f"kernel={kernel}",
                              "observers.figure=false", "observers.progress=false"])
     start = time.perf_counter()
-    ds = framework.run(cfg)
+    ds = biofilm_ib.run(cfg)
     wall = time.perf_counter() - start
     area = ds.ellipse_area.values
     t = ds.time.values

@@ -16,8 +16,8 @@ import warnings
 
 import numpy as np
 
-import framework
-import framework.config
+import biofilm_ib
+import biofilm_ib.config
 
 
 def main() -> None:
@@ -25,18 +25,18 @@ def main() -> None:
     parser.add_argument("--ratios", type=float, nargs="+", default=[0.5, 1, 1.5, 2, 3, 4])
     parser.add_argument("--duration", type=float, default=0.05)
     args = parser.parse_args()
-    framework.config.LEAK_SUPPORTS_ERROR = float("inf")  # measure past the limit on purpose
-    warnings.simplefilter("ignore", framework.config.ConfigWarning)
+    biofilm_ib.config.LEAK_SUPPORTS_ERROR = float("inf")  # measure past the limit on purpose
+    warnings.simplefilter("ignore", biofilm_ib.config.ConfigWarning)
     d0, lx, height, layer = 5e-6, 200e-6, 100e-6, 40e-6
     print("d0/h   grid       fluid max/U  fluid mean/U  particles mean/U")
     for ratio in args.ratios:
         h = d0 / ratio
         nx, nz = int(round(lx / h)), int(round(height / h))
-        cfg = framework.compose([
+        cfg = biofilm_ib.compose([
             "scene=shear_layer", f"duration={args.duration}", f"scene.network.d0={d0}",
             f"scene.domain.Nx={nx}", f"scene.domain.Nz={nz}", "breakage=none",
             f"observers.snapshots.interval={args.duration}", "dt=5e-5"])
-        ds = framework.run(cfg, progress=False)
+        ds = biofilm_ib.run(cfg, progress=False)
         u = cfg.scene.lid.U
         z = ds.z.values
         inside = (z > 0.1 * layer) & (z < 0.9 * layer)

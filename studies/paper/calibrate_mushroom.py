@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pandas as pd
 
-import framework
+import biofilm_ib
 
 HERE = Path(__file__).resolve().parent
 COLUMNS = {"spring.G": "G (Pa)", "seed": "seed", "dt": "dt (s)",
@@ -48,8 +48,8 @@ def table(sweep_dirs: list[Path]) -> pd.DataFrame:
     swept or not."""
     frames = []
     for sweep_dir in sweep_dirs:
-        ds = framework.collect(sweep_dir)
-        df = framework.to_frame(ds)
+        ds = biofilm_ib.collect(sweep_dir)
+        df = biofilm_ib.to_frame(ds)
         for name, source in (("spring.G", "spring_shear_modulus"), ("seed", "seed"),
                              ("dt", "dt")):
             df[name] = ds[source].values

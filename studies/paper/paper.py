@@ -28,9 +28,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from framework import export, plots
-from framework.grid import minimum_image, result_grid
-from framework.output import write_atomic
+from biofilm_ib import export, plots
+from biofilm_ib.grid import minimum_image, result_grid
+from biofilm_ib.output import write_atomic
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "runs"

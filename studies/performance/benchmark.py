@@ -3,7 +3,7 @@
 Prints three tables (Markdown), each entry the median over ``--repeats`` calls after
 ``--warmup`` untimed ones, timed with ``time.perf_counter``:
 
-1. each registered fluid solver (``framework.registry``), one ``step`` against grid size, 2D and
+1. each registered fluid solver (``biofilm_ib.registry``), one ``step`` against grid size, 2D and
    3D channels, advection on, a moving lid and a force field (as in a run with bodies); with
    its default settings (one scipy.fft thread) and, where it has the setting, with ``workers=2``;
 2. the IB coupling against particle count, for each registered kernel: building the
@@ -28,11 +28,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-import framework
-from framework.grid import Grid
-from framework.ib import SpreadingOperator
-from framework.protocols import FluidProperties
-from framework.registry import available, get
+import biofilm_ib
+from biofilm_ib.grid import Grid
+from biofilm_ib.ib import SpreadingOperator
+from biofilm_ib.protocols import FluidProperties
+from biofilm_ib.registry import available, get
 
 WATER = FluidProperties(rho=998.3, nu=1.004e-6, advection=True)
 H = 300e-6  # m, channel height
@@ -133,7 +133,7 @@ def scene_table(scenes: list[tuple[str, list[str]]], repeats: int, warmup: int) 
         for _, name, params in variants:
             with warnings.catch_warnings():  # the 3D free-network calibration warning
                 warnings.simplefilter("ignore")
-                sim = framework.make_simulation(framework.compose(
+                sim = biofilm_ib.make_simulation(biofilm_ib.compose(
                     [f"scene={scene}", f"solver={name}", *overrides,
                      *(f"solver.{k}={v}" for k, v in params.items())]))
             row.append(median_time(sim.advance, repeats, warmup))

@@ -28,7 +28,21 @@ ROOT = Path(__file__).resolve().parents[2]
 CHILD = r"""
 import sys, time, warnings
 import numpy as np
-import framework
+import importlib.util, pathlib
+tree = pathlib.Path.cwd()
+if "biofilm_ib.plugins" in (tree / "pyproject.toml").read_text():
+    # one namespace: load this tree's folders as biofilm_ib, not the installed checkout
+    def load(name, folder):
+        spec = importlib.util.spec_from_file_location(
+            name, tree / folder / "__init__.py", submodule_search_locations=[str(tree / folder)])
+        module = sys.modules[name] = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    framework = load("biofilm_ib", "framework")
+    load("biofilm_ib.plugins", "plugins")
+    load("biofilm_ib.configs", "configs")
+else:  # a tree before the one namespace (on PYTHONPATH)
+    import framework
 overrides = sys.argv[1].split()
 warnings.simplefilter("ignore")
 cfg = framework.compose(["experiment=bench_conceptual", *overrides])

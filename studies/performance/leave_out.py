@@ -11,7 +11,7 @@ The scenes, all on the conceptual scene's grid (128 x 64, dt = 2.5e-4 s):
   attached body;
 - ``pure fluid``: ``scene=couette``, the same channel with no bodies (the fluid step alone).
 
-Each scene is built once (``framework.make_simulation``) and warmed up; then, in every round,
+Each scene is built once (``biofilm_ib.make_simulation``) and warmed up; then, in every round,
 each scene times ``--steps`` consecutive ``Simulation.advance()`` calls, the scenes taking turns
 in an order that rotates from round to round (the machine is shared and its speed drifts).  A
 round's value is the median of its per-step times; the table gives the median over the rounds,
@@ -36,8 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import framework
-from framework.simulation import Simulation
+import biofilm_ib
+from biofilm_ib.simulation import Simulation
 
 COMMON = ["scene.domain.Nx=128", "scene.domain.Nz=64", "dt=2.5e-4", "duration=100"]
 
@@ -69,7 +69,7 @@ def scenes(integrator: str) -> list[Scene]:
 def build(scene: Scene, integrator: str) -> Simulation:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        sim = framework.make_simulation(framework.compose(
+        sim = biofilm_ib.make_simulation(biofilm_ib.compose(
             [*scene.overrides, *COMMON, f"integrator={integrator}"]))
     return sim
 

@@ -24,14 +24,14 @@ import warnings
 
 import numpy as np
 
-import framework
-from framework.config import ConfigWarning
-from framework.grid import Grid
-from framework.ib import SpreadingOperator
-from framework.network import link_forces, link_geometry
-from framework.protocols import FluidProperties
-from framework.registry import get
-from framework.simulation import Simulation
+import biofilm_ib
+from biofilm_ib.config import ConfigWarning
+from biofilm_ib.grid import Grid
+from biofilm_ib.ib import SpreadingOperator
+from biofilm_ib.network import link_forces, link_geometry
+from biofilm_ib.protocols import FluidProperties
+from biofilm_ib.registry import get
+from biofilm_ib.simulation import Simulation
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from benchmark import median_time  # noqa: E402  (the sibling script's timing loop)
@@ -71,7 +71,7 @@ def particle_work(sim: Simulation) -> None:
 
 
 def bench_sim(overrides: list[str]) -> Simulation:
-    return framework.make_simulation(framework.compose(overrides))
+    return biofilm_ib.make_simulation(biofilm_ib.compose(overrides))
 
 
 def transform_floor(solver, grid: Grid):
@@ -122,7 +122,7 @@ def main() -> None:
     floor_fn = transform_floor(sim.solver, sim.grid)
     full = median_ms(sim.advance, n)  # consecutive steps, as in a run
     fluid, floor = interleaved_ms([fluid_only.advance, floor_fn], n)
-    ds = framework.run(framework.compose(["experiment=bench_conceptual", "duration=0.5"]),
+    ds = biofilm_ib.run(biofilm_ib.compose(["experiment=bench_conceptual", "duration=0.5"]),
                        progress=False)
     whole_run = 1e3 * ds.attrs["wall_clock_seconds"] / ds.attrs["steps"]
     net = sim.network

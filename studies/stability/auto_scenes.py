@@ -3,7 +3,7 @@
 For each case this runs the scene (its full duration, or its first ``--max-steps`` steps where
 the whole run would take more: an explicit-coupling instability grows within tens to hundreds
 of steps, ``studies/stability/README.md``) with ``dt=auto`` and records the step it chose and
-the bound that chose it, the steps, whether the run completed (the guard, ``framework.guard``,
+the bound that chose it, the steps, whether the run completed (the guard, ``biofilm_ib.guard``,
 stops any run that starts to blow up), the largest flow speed in cells per step and the
 largest divergence, and the wall time.  Writes ``auto_scenes.csv`` and ``auto_scenes.md``
 beside this file::
@@ -19,9 +19,9 @@ import math
 import time
 from pathlib import Path
 
-import framework
-from framework.api import make_simulation
-from framework.errors import SimulationUnstable
+import biofilm_ib
+from biofilm_ib.api import make_simulation
+from biofilm_ib.errors import SimulationUnstable
 
 HERE = Path(__file__).resolve().parent
 QUIET = ["observers.figure=false", "observers.progress=false", "~observers.snapshots"]
@@ -55,19 +55,19 @@ CASES: list[tuple[str, list[str]]] = [
 
 def run_case(label: str, overrides: list[str], max_steps: int) -> dict:
     """One case with ``dt=auto``, cut to ``max_steps`` steps; what it chose and how it went."""
-    cfg = framework.compose([*overrides, "dt=auto", *QUIET])
+    cfg = biofilm_ib.compose([*overrides, "dt=auto", *QUIET])
     sim = make_simulation(cfg)
     full = sim.n_steps
     duration = float(cfg.duration)
     if full > max_steps:
         duration = float(cfg.duration) * max_steps / full
-        cfg = framework.compose([*overrides, "dt=auto", f"duration={duration:.6g}", *QUIET])
+        cfg = biofilm_ib.compose([*overrides, "dt=auto", f"duration={duration:.6g}", *QUIET])
     started = time.perf_counter()
     row = {"case": label, "dt": sim.time_step.values[0], "chosen_by":
            sim.time_step.reasons[0].split(";")[0], "run_to": duration,
-           "full_duration": float(framework.compose(overrides).duration)}
+           "full_duration": float(biofilm_ib.compose(overrides).duration)}
     try:
-        ds = framework.run(cfg)
+        ds = biofilm_ib.run(cfg)
         h = sim.grid.h
         row.update(outcome="stable", steps=int(ds.attrs["steps"]),
                    cfl=float(ds.max_speed.max()) * row["dt"] / h,

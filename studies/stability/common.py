@@ -31,11 +31,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from framework.api import compose, make_simulation
-from framework.errors import SimulationUnstable
-from framework.grid import CHANNEL
-from framework.network import link_geometry
-from framework.simulation import Simulation
+from biofilm_ib.api import compose, make_simulation
+from biofilm_ib.errors import SimulationUnstable
+from biofilm_ib.grid import CHANNEL
+from biofilm_ib.network import link_geometry
+from biofilm_ib.simulation import Simulation
 
 #: steps of one relaxation trial
 N_STEPS = 400

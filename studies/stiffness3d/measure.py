@@ -5,7 +5,7 @@ Our Hookean link pulls with ``T = kappa (l - r)`` (N in 3D).  Dimensional analys
 units of d0); this script checks that by measurement at fixed ``kappa`` and three ``d0`` inside
 one fixed physical slab, and measures ``C``.
 
-The measurement is the calibration's static block experiment (``framework.calibration``): a slab
+The measurement is the calibration's static block experiment (``biofilm_ib.calibration``): a slab
 attached to the floor, periodic in x and y, its top 2 d0 loaded by a shear stress ``tau`` in x;
 ``K u = f`` is solved with the calibration's stiffness matrix and ``G = tau / (du_x/dz)`` with
 the slope fitted over the interior 15-85 % of the slab height.  Unlike
@@ -14,7 +14,7 @@ lattice: its width is a whole number of FCC cube edges ``a = sqrt(2) d0``, so th
 lattice has no seam.  Both are reported.
 
 Analytic values for the unperturbed FCC lattice with cube axes along x, y, z (the lattice of
-``framework.network.lattice_nodes``), central springs ``kappa``, affine deformation (exact for
+``biofilm_ib.network.lattice_nodes``), central springs ``kappa``, affine deformation (exact for
 a Bravais lattice under homogeneous strain): ``C_ijkl = kappa / (2 V) sum_n l_n^2 e_i e_j e_k e_l``
 over the neighbours ``n``, ``V = a^3 / 4`` per node.  Nearest neighbours only (12 at ``d0``):
 ``C11 = 2 kappa / a``, ``C12 = C44 = kappa / a``, so ``G = C44 = kappa / (sqrt 2 d0)`` and
@@ -33,10 +33,10 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from framework.calibration import slab_modulus, stiffness_matrix
-from framework.grid import Grid
-from framework.network import LatticeBody, NetworkParams, build_network, make_shape
-from framework.registry import default_registry
+from biofilm_ib.calibration import slab_modulus, stiffness_matrix
+from biofilm_ib.grid import Grid
+from biofilm_ib.network import LatticeBody, NetworkParams, build_network, make_shape
+from biofilm_ib.registry import default_registry
 
 SQ2 = np.sqrt(2.0)
 ANALYTIC_C = {(0.0, 1.1): 1.0 / SQ2, (0.0, 1.8): 7.0 / SQ2}

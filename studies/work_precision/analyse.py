@@ -16,7 +16,7 @@ beside this file:
 
 The exact answers (see README.md for their sources):
 
-* ``couette``: the start-up series ``framework.reference.couette_startup`` (max |u - exact| / U);
+* ``couette``: the start-up series ``biofilm_ib.reference.couette_startup`` (max |u - exact| / U);
   the dt order against the exact-in-time solution of the space-discrete problem
   (``couette_semi_discrete``), which removes the spatial error;
 * ``channel_mode``: ``A sin(pi z/H) exp(-nu (pi/H)^2 t)`` (max error / A); the dt order against
@@ -45,7 +45,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from framework.reference import (
+from biofilm_ib.reference import (
     channel_mode_rate,
     couette_semi_discrete,
     couette_startup,

@@ -1,7 +1,7 @@
 """Work-precision sweep: every verification problem over h, dt, solver, kernel and integrator.
 
 Each case is one run of a scene of ``configs/scene`` (composed from overrides, as
-``biofilm-ib OVERRIDES`` would), built with ``framework.make_simulation`` and stepped with
+``biofilm-ib OVERRIDES`` would), built with ``biofilm_ib.make_simulation`` and stepped with
 ``sim.advance()`` so that a problem may start from its own initial flow (the decaying channel
 mode) and record what it needs (the membrane's area, the floc's rotation, the colony's top).
 Every case writes one netCDF file under ``studies/work_precision/runs/PROBLEM/`` with the
@@ -36,11 +36,11 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-import framework  # noqa: E402
-from framework.api import config_yaml  # noqa: E402
-from framework.errors import SimulationUnstable  # noqa: E402
-from framework.operators import divergence  # noqa: E402
-from framework.simulation import Simulation  # noqa: E402
+import biofilm_ib  # noqa: E402
+from biofilm_ib.api import config_yaml  # noqa: E402
+from biofilm_ib.errors import SimulationUnstable  # noqa: E402
+from biofilm_ib.operators import divergence  # noqa: E402
+from biofilm_ib.simulation import Simulation  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "runs"
@@ -372,10 +372,10 @@ PROBLEMS: dict[str, Callable[[], list[Case]]] = {
 # --- running one case -----------------------------------------------------------------------------
 def run_case(case: Case) -> float:
     """Run ``case`` and write its result file; returns its CPU time (s)."""
-    cfg = framework.compose(case.overrides + [f"solver={case.solver}",
+    cfg = biofilm_ib.compose(case.overrides + [f"solver={case.solver}",
                                               f"integrator={case.integrator}"] + QUIET)
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    sim = framework.make_simulation(cfg)
+    sim = biofilm_ib.make_simulation(cfg)
     if case.prepare is not None:
         case.prepare(sim)
     times: list[float] = []
@@ -426,12 +426,12 @@ def run_case(case: Case) -> float:
 def warm_up(cases: list[Case]) -> None:
     """Build (not run) the first pending case of each problem, untimed: the network modulus
     calibration is computed once per process and network setting (``lru_cache`` in
-    ``framework.calibration``), and would otherwise be charged to whichever case comes first."""
+    ``biofilm_ib.calibration``), and would otherwise be charged to whichever case comes first."""
     seen: set[str] = set()
     for case in cases:
         if case.problem not in seen:
             seen.add(case.problem)
-            framework.make_simulation(framework.compose(
+            biofilm_ib.make_simulation(biofilm_ib.compose(
                 case.overrides + [f"solver={case.solver}", f"integrator={case.integrator}"]
                 + QUIET))
 

@@ -3,9 +3,9 @@ import sys
 
 import numpy as np
 
-import framework
-from framework.config import resolve
-from framework.simulation import Simulation
+import biofilm_ib
+from biofilm_ib.config import resolve
+from biofilm_ib.simulation import Simulation
 
 CASES = {
     "conceptual_fft": ["scene=conceptual", "solver=fft", "duration=0.1"],
@@ -16,7 +16,7 @@ CASES = {
 }
 out = {}
 for name, overrides in CASES.items():
-    sim = Simulation(resolve(framework.compose(overrides)))
+    sim = Simulation(resolve(biofilm_ib.compose(overrides)))
     sim.run()
     net = sim.network
     U = sim.operator.interpolate(sim.velocity, sim.spec.lid(sim.t))
