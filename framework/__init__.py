@@ -29,24 +29,17 @@ if TYPE_CHECKING:
     from biofilm_ib.collect import collect, to_frame
 
 
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("biofilm-ib")
-    except PackageNotFoundError:  # running from a checkout that is not installed
-        return "0.0.0+unknown"
-
-
 def __getattr__(name: str) -> Any:
     if name == "__version__":
-        globals()[name] = value = _version()
+        from biofilm_ib.version import version
+
+        globals()[name] = value = version()
         return value
     if name in _API:
         value = getattr(importlib.import_module(_API[name]), name)
         globals()[name] = value
         return value
-    raise AttributeError(f"module 'framework' has no attribute {name!r}")
+    raise AttributeError(f"module 'biofilm_ib' has no attribute {name!r}")
 
 
 class _Package(types.ModuleType):

@@ -7,7 +7,6 @@ let the observers finish (figure, checkpoint clean-up).
 
 from __future__ import annotations
 
-import importlib.resources
 import logging
 import os
 import re
@@ -25,26 +24,20 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from biofilm_ib import checkpoint, sweeps
+from biofilm_ib.cf import OPEN
 from biofilm_ib.config import PluginChoice, RunSpec, did_you_mean, renamed, resolve
 from biofilm_ib.errors import ConfigError, OutputError
 from biofilm_ib.families import CHOICE, FAMILIES, MANY
-from biofilm_ib.files import ERROR_NAME, RESULT_NAME, write_bytes_atomic
+from biofilm_ib.files import CONFIG_DIR, ERROR_NAME, RESULT_NAME, write_bytes_atomic
 from biofilm_ib.observers import COMPLETE, FAILED, INTERRUPTED, RunContext
 from biofilm_ib.output import encode, to_dataset
 from biofilm_ib.protocols import member
 from biofilm_ib.registry import Registry, default_registry
 from biofilm_ib.schema import plugin_defaults
-from biofilm_ib.simulation import Simulation, build, stop_between_steps
+from biofilm_ib.simulation import Simulation, stop_between_steps
 
 log = logging.getLogger("biofilm_ib")
 
-def _config_dir() -> str:
-    """The shipped Hydra configs: the package ``biofilm_ib.configs`` (the repository's
-    ``configs/``, installed as package data)."""
-    return str(importlib.resources.files("biofilm_ib.configs"))
-
-
-CONFIG_DIR = _config_dir()
 
 
 def register_plugin_configs(registry: Registry) -> None:
@@ -110,9 +103,9 @@ def unknown_key(key: str, overrides: list[str]) -> str | None:
 
 
 def _version() -> str:
-    from biofilm_ib import __version__
+    from biofilm_ib.version import version
 
-    return __version__
+    return version()
 
 
 def describe(sim: Simulation) -> str:
@@ -165,7 +158,7 @@ def _result_config(path: Path) -> tuple[int, str] | None:
     if not path.exists():
         return None
     try:
-        with xr.open_dataset(path) as ds:
+        with xr.open_dataset(path, **OPEN) as ds:
             return int(ds.attrs.get("complete", 0)), str(ds.attrs.get("config", ""))
     except (OSError, ValueError):
         return None
@@ -214,7 +207,7 @@ def build_observers(spec: RunSpec, run: RunContext, registry: Registry,
         chosen["progress"] = PluginChoice("progress")
     observers = []
     for name, choice in chosen.items():
-        observer = build(registry, "observers", choice, run, where=f"observers.{name}")
+        observer = registry.build("observers", choice, run, where=f"observers.{name}")
         observer.name = name
         observers.append(observer)
     return sorted(observers, key=lambda o: o.order)
@@ -317,7 +310,7 @@ def run(cfg: DictConfig, outdir: str | os.PathLike | None = None,
         if found is not None and not checkpoint.paths(outdir):
             if found == (1, context.config_text):
                 log.info("resume=true: %s already holds the complete result", outdir)
-                with xr.open_dataset(outdir / RESULT_NAME) as ds:
+                with xr.open_dataset(outdir / RESULT_NAME, **OPEN) as ds:
                     return ds.load()
             if found[1] != context.config_text:
                 raise ConfigError(f"resume=true: {outdir} holds the result of a run with "

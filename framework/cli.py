@@ -323,9 +323,9 @@ _python_show_warning = warnings.showwarning
 
 
 def version_line() -> str:
-    from biofilm_ib import __version__
+    from biofilm_ib.version import version
 
-    return f"{PROGRAM} {__version__} (hydra-core {hydra.__version__})"
+    return f"{PROGRAM} {version()} (hydra-core {hydra.__version__})"
 
 
 def main() -> None:
@@ -347,7 +347,11 @@ def main() -> None:
 
 def list_plugins() -> None:
     """Entry point of ``biofilm-ib-plugins``: every family, its implementations and origin."""
-    registry = default_registry()
+    try:
+        registry = default_registry()
+    except ConfigError as exc:
+        print(f"biofilm-ib-plugins: plugin error: {exc}", file=sys.stderr)
+        sys.exit(2)
     for family, names in registry.available().items():
         print(f"{family}:")
         for name in names:

@@ -45,6 +45,7 @@ import xarray as xr
 from omegaconf import OmegaConf
 
 from biofilm_ib import sweeps
+from biofilm_ib.cf import OPEN, in_seconds, time_axis
 from biofilm_ib.errors import ConfigError
 from biofilm_ib.files import ERROR_NAME, RESULT_NAME
 
@@ -122,7 +123,7 @@ def _read(path: Path) -> xr.Dataset | None:
     if not path.exists():
         return None
     try:
-        with xr.open_dataset(path) as ds:
+        with xr.open_dataset(path, **OPEN) as ds:
             return ds.load()
     except (OSError, ValueError, RuntimeError):
         return None
@@ -132,7 +133,7 @@ def _complete(path: Path) -> bool | None:
     """Whether the result file ``path`` is complete, from its attributes; None if it cannot be
     read."""
     try:
-        with xr.open_dataset(path) as ds:
+        with xr.open_dataset(path, **OPEN) as ds:
             return bool(int(ds.attrs.get("complete", 0)))
     except (OSError, ValueError, RuntimeError):
         return None
@@ -198,7 +199,7 @@ def _events(ds: xr.Dataset, run: int) -> xr.Dataset | None:
     names = [name for name, var in ds.data_vars.items() if var.dims[:1] == ("event",)]
     if not names or ds.sizes.get("event", 0) == 0:
         return None
-    events = ds[names].drop_vars([c for c in ds[names].coords if c not in ("axis",)])
+    events = ds[names].drop_vars([c for c in ds[names].coords if c not in ("axis_name",)])
     events = events.assign(event_run=("event", np.full(ds.sizes["event"], run)))
     return events
 
@@ -229,8 +230,7 @@ def _stacked(parts: list[xr.Dataset]) -> xr.Dataset:
     out = xr.Dataset(data)
     if "time" in out:
         out = out.set_coords("time")
-        out["time"].attrs = {"units": "s", "long_name": "time of each run's samples",
-                             "standard_name": "time"}
+        out["time"].attrs = time_axis("time of each run's samples", coordinate_variable=False)
     return out
 
 
@@ -259,9 +259,8 @@ def _interpolated(data: xr.Dataset, times: np.ndarray) -> xr.Dataset:
             else:
                 rows[r, inside] = np.interp(times[inside], t, v)
         out[name] = (("run", "time"), rows, data[name].attrs)
-    return out.assign_coords(time=("time", times, {"units": "s", "standard_name": "time",
-                                                   "long_name": "common time the runs are "
-                                                                "interpolated to"}))
+    return out.assign_coords(time=("time", times, time_axis("common time the runs are "
+                                                            "interpolated to")))
 
 
 def _dt_used(data: xr.Dataset, n_runs: int) -> dict[str, tuple]:
@@ -310,8 +309,10 @@ def collect(path: str | os.PathLike, times: np.ndarray | None = None) -> xr.Data
     data = _stacked(parts)
     if times is not None and "time" in data:
         data = _interpolated(data, times)
+    # the run identifies each time series (CF 9.5, featureType timeSeries)
     coords: dict[str, Any] = {"run": ("run", np.array(runs),
-                                      {"long_name": "job number in the sweep folder"})}
+                                      {"long_name": "job number in the sweep folder",
+                                       "cf_role": "timeseries_id"})}
     settings = [sweeps.values(o) for o in jobs.values()]
     for key in keys:
         coords[key] = ("run", _typed([s.get(key) for s in settings]),
@@ -394,7 +395,8 @@ def to_frame(ds: xr.Dataset, at: str = "final") -> pd.DataFrame:
     and as sloughing),
     ``peak_anchor_force`` (N/m in 2D, N in 3D), ``broken_links``, ``wall_clock_seconds``),
     or one row per run and sample time (``at="all"``: the settings and every time series)."""
-    settings = [c for c in ds.coords if c not in ("run", "time", "axis")
+    ds = in_seconds(ds)  # a sweep.nc opened with xarray's defaults has its time axes as dates
+    settings = [c for c in ds.coords if c not in ("run", "time", "axis_name")
                 and ds[c].dims == ("run",) and c not in ("job_dir",)]
     columns = pd.DataFrame({c: ds[c].values for c in settings},
                            index=pd.Index(ds.run.values, name="run"))

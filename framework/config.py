@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import typing
 import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
@@ -26,7 +28,7 @@ from biofilm_ib.families import CHOICE, FAMILIES
 from biofilm_ib.grid import BOX, CHANNEL, Grid
 from biofilm_ib.lid import LidSchedule
 from biofilm_ib.network import BuildContext, NetworkParams
-from biofilm_ib.protocols import Body, FluidProperties
+from biofilm_ib.protocols import Body, FluidProperties, Shape
 from biofilm_ib.registry import Registry
 from biofilm_ib.schema import RunSchema, plugin_schema
 
@@ -190,15 +192,28 @@ def plugin_choice(registry: Registry, family: str, node: Any, where: str) -> Plu
 
 
 def build_plugin(registry: Registry, family: str, node: Any, where: str, context: Any) -> Any:
-    """A nested plugin (body, shape) built from its config node with ``context``; what its
-    constructor refuses becomes a ConfigError naming ``where``."""
-    choice = plugin_choice(registry, family, node, where)
-    try:
-        return registry.get(family, choice.name)(context, **choice.params)
-    except ConfigError:
-        raise
-    except ValueError as exc:  # a TypeError is a bug in the plugin: keep its traceback
-        raise ConfigError(f"{where}: {exc}") from None
+    """A nested plugin (body, shape) from its config node: typed by ``plugin_choice``, built by
+    ``Registry.build`` with ``context``; errors name ``where``.  A ``BuildContext``'s
+    ``builder`` is this function bound to the run's registry."""
+    return registry.build(family, plugin_choice(registry, family, node, where), context,
+                          where=where)
+
+
+def build_context(registry: Registry, grid: Grid, network: NetworkParams | None = None,
+                  kernel: str = "", kernel_support: int = 0, name: str = "shape",
+                  where: str = "shape") -> BuildContext:
+    """The context a body or shape plugin is built with, its builder bound to ``registry``."""
+    return BuildContext(dim=grid.dim, grid=grid, network=network, kernel=kernel,
+                        kernel_support=kernel_support, name=name, where=where,
+                        builder=functools.partial(build_plugin, registry))
+
+
+def make_shape(spec: dict, grid: Grid, registry: Registry) -> Shape:
+    """A shape plugin built from its config mapping ``{kind: name, ...settings}``, outside a
+    scene."""
+    plain = {k: np.asarray(v).tolist() if isinstance(v, (np.ndarray, np.generic, list, tuple))
+             else v for k, v in spec.items()}  # numbers as Python numbers, for the typing
+    return build_context(registry, grid).make("shape", plain, "shape")
 
 
 # --- the parts -------------------------------------------------------------------------------
@@ -272,18 +287,8 @@ def _scene_network(scene: DictConfig) -> NetworkParams | None:
     if net is None:
         return None
     params = NetworkParams(**OmegaConf.to_container(net, resolve=True))
-    check_network(params, "scene.network")
+    params.check("scene.network")
     return params
-
-
-def check_network(params: NetworkParams, where: str) -> None:
-    """Positive spacing and cutoff, a non-negative perturbation, a known lattice."""
-    _positive(f"{where}.d0", params.d0)
-    _positive(f"{where}.cutoff", params.cutoff)
-    if params.perturbation < 0:
-        raise ConfigError(f"{where}.perturbation={params.perturbation}: must be >= 0")
-    if params.lattice != "hexagonal":
-        raise ConfigError(f"{where}.lattice={params.lattice!r}: allowed is 'hexagonal'")
 
 
 def _bodies(scene: DictConfig, grid: Grid, registry: Registry, spring: PluginChoice,
@@ -299,9 +304,7 @@ def _bodies(scene: DictConfig, grid: Grid, registry: Registry, spring: PluginCho
             else dict(node)
         node.setdefault(FAMILIES["body"].name_key, DEFAULT_BODY)
         own_spring = node.pop("spring", None)
-        context = BuildContext(dim=grid.dim, grid=grid, registry=registry, network=network,
-                               kernel=kernel.name, kernel_support=support, name=str(name),
-                               where=where)
+        context = build_context(registry, grid, network, kernel.name, support, str(name), where)
         body = build_plugin(registry, "body", node, where, context)
         law = spring if own_spring is None else plugin_choice(registry, "spring", own_spring,
                                                               f"{where}.spring")

@@ -5,6 +5,11 @@ class ConfigError(ValueError):
     """A setting is wrong; the message names the setting, its value and what is allowed."""
 
 
+class PluginError(ConfigError):
+    """A plugin does not fit its family's contract, or its package cannot be imported; the
+    message names the plugin, its distribution, what the family expects and what was found."""
+
+
 class SimulationUnstable(RuntimeError):
     """The run blew up (non-finite values or a CFL number above one)."""
 

@@ -5,11 +5,16 @@ system's reason and the size it needed."""
 from __future__ import annotations
 
 import contextlib
+import importlib.resources
 import os
 import shutil
 from pathlib import Path
 
 from biofilm_ib.errors import OutputError
+
+#: the shipped Hydra configs and their data (the silhouettes): the package
+#: ``biofilm_ib.configs``, the repository's ``configs/``, installed as package data
+CONFIG_DIR = str(importlib.resources.files("biofilm_ib.configs"))
 
 #: the files a run leaves in its folder: its result, and the error of a failed attempt
 RESULT_NAME = "result.nc"

@@ -22,6 +22,7 @@ the periodic seam.  Positions are kept unwrapped.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -31,11 +32,11 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from biofilm_ib.doc import Doc
+from biofilm_ib.errors import ConfigError
 from biofilm_ib.grid import CHANNEL, Grid, minimum_image
 
 if TYPE_CHECKING:
     from biofilm_ib.protocols import Shape
-    from biofilm_ib.registry import Registry
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,17 @@ class NetworkParams:
         "doc": Doc("1", "particles closer than cutoff x d0 are linked")})
     lattice: str = field(default="hexagonal", metadata={
         "doc": Doc("", "hexagonal: triangular in 2D, FCC in 3D")})
+
+    def check(self, where: str) -> None:
+        """Positive spacing and cutoff, a non-negative perturbation, a known lattice; a
+        one-line ConfigError naming ``where`` (the config node of these settings) otherwise."""
+        for name in ("d0", "cutoff"):
+            if not getattr(self, name) > 0.0:
+                raise ConfigError(f"{where}.{name}={getattr(self, name)}: must be positive")
+        if self.perturbation < 0:
+            raise ConfigError(f"{where}.perturbation={self.perturbation}: must be >= 0")
+        if self.lattice != "hexagonal":
+            raise ConfigError(f"{where}.lattice={self.lattice!r}: allowed is 'hexagonal'")
 
 
 @dataclass(frozen=True)
@@ -73,27 +85,29 @@ class BodyPiece:
 
 @dataclass(frozen=True)
 class BuildContext:
-    """What a body or shape plugin is constructed with: the dimension, the grid, the registry
-    (for the plugins it builds in turn), the scene-wide network settings (``None`` if the scene
-    gives none), the kernel's name and support (for clearances and leak limits), the body's
-    name and where its settings live in the config (for error messages)."""
+    """What a body or shape plugin is constructed with: the dimension, the grid, the scene-wide
+    network settings (``None`` if the scene gives none), the kernel's name and support (for
+    clearances and leak limits), the body's name, where its settings live in the config (for
+    error messages), and ``builder``, the core's plugin builder, through which ``make`` builds
+    the plugins a body holds in turn (its shape, say).
+
+    ``builder(family, node, where, context)`` types the config mapping ``node`` by the chosen
+    implementation's constructor and builds it with ``context``; plugins call ``make``.
+    """
 
     dim: int
     grid: Grid
-    registry: Registry
     network: NetworkParams | None
     kernel: str
     kernel_support: int
     name: str
     where: str
+    builder: Callable[[str, dict, str, BuildContext], Any]
 
     def make(self, family: str, node: dict, where: str) -> Any:
         """Build a nested plugin (a shape, say) from its config mapping, typed and checked;
         errors name ``where``."""
-        from biofilm_ib.config import build_plugin
-
-        return build_plugin(self.registry, family, node, where,
-                            dataclasses.replace(self, where=where))
+        return self.builder(family, node, where, dataclasses.replace(self, where=where))
 
 
 @dataclass
@@ -317,16 +331,6 @@ def build_network(bodies: list[LatticeBody], params: NetworkParams, grid: Grid,
     pieces = [fill_lattice(b.shape, params, grid, rng, b.attached, b.name) for b in bodies]
     return Network.join([b.name for b in bodies], pieces, [b.attached for b in bodies],
                         params.d0)
-
-
-def make_shape(spec: dict, grid: Grid, registry: Registry) -> Shape:
-    """A shape plugin built from its config mapping ``{kind: name, ...settings}``, outside a
-    scene."""
-    context = BuildContext(dim=grid.dim, grid=grid, registry=registry, network=None,
-                           kernel="", kernel_support=0, name="shape", where="shape")
-    plain = {k: np.asarray(v).tolist() if isinstance(v, (np.ndarray, np.generic, list, tuple))
-             else v for k, v in spec.items()}  # numbers as Python numbers, for the typing
-    return context.make("shape", plain, "shape")
 
 
 def link_geometry(points: np.ndarray, network: Network, grid: Grid,

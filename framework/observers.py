@@ -34,9 +34,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import xarray as xr
-
 if TYPE_CHECKING:
+    import xarray as xr
+
     from biofilm_ib.registry import Registry
     from biofilm_ib.simulation import Simulation
 
@@ -180,6 +180,8 @@ class Observer:
 
     def contribution(self, sim: Simulation) -> xr.Dataset:
         """Coordinates and variables for the result file."""
+        import xarray as xr  # here, not at the top: the plugin surface stays light
+
         return xr.Dataset()
 
     def attributes(self, sim: Simulation) -> dict[str, Any]:

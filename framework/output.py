@@ -27,8 +27,9 @@ def network_table(sim: Simulation) -> xr.Dataset:
         return xr.Dataset()
     coords = {"particle": ("particle", np.arange(net.n_particles),
                            {"long_name": "particle index"}),
-              "axis": ("axis", list(sim.grid.axis_names),
-                       {"long_name": "component of a vector: x, (y,) z"}),
+              # a label, not a coordinate variable: those are numeric in CF (1.3, 6.1)
+              "axis_name": ("axis", list(sim.grid.axis_names),
+                            {"long_name": "component of a vector along axis: x, (y,) z"}),
               "link": ("link", np.arange(net.n_all_links),
                        {"long_name": "link index: the particle links, then the anchor links"})}
     data = {

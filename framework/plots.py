@@ -620,7 +620,7 @@ def _series(fig: Figure | SubFigure, ds: xr.Dataset, names: list[str]) -> None:
         ax.set_ylabel(_series_label(name, units))
         _value_axis(ax, name, var.attrs.get("units"), values)
         ax.grid(True, linewidth=0.4, alpha=0.5)
-    axes[-1].set_xlabel(f"time ({ds.time.attrs.get('units', 's')})")
+    axes[-1].set_xlabel("time (s)")  # seconds from the run's start (CF: since a nominal date)
     axes[0].set_title(ds.attrs.get("title", ""), fontsize="medium")
 
 
@@ -826,7 +826,7 @@ def sweep_figure(ds: xr.Dataset, series: str = "broken_links", by: str | None = 
         labels = [h.get_label() for h in handles]
     ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0),
               fontsize="small", frameon=False)
-    ax.set_xlabel(f"time ({ds['time'].attrs.get('units', 's')})")
+    ax.set_xlabel("time (s)")
     ax.set_ylabel(_series_label(series, units))
     _value_axis(ax, series, var.attrs.get("units"), values)
     ax.grid(True, linewidth=0.4, alpha=0.5)

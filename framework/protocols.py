@@ -17,6 +17,11 @@ import numpy as np
 
 from biofilm_ib.doc import Doc
 
+#: the version of the plugin protocol this core speaks: the constructors' contexts, the
+#: protocols below, ``OPTIONAL`` and the surface of ``biofilm_ib.plugin``.  Its changelog is in
+#: docs/architecture.md ("Plugin protocol: versions").
+PROTOCOL_VERSION = 3
+
 if TYPE_CHECKING:  # only for annotations: the core modules import this one
     from biofilm_ib.network import BodyPiece
     from biofilm_ib.simulation import Simulation, StepReport
@@ -143,7 +148,7 @@ class Observer(Protocol):
 
 class Body(Protocol):
     """A body of the scene.  Constructed as ``Body(context, **settings)`` with a
-    ``biofilm_ib.network.BuildContext`` (dimension, grid, registry, scene network settings).
+    ``biofilm_ib.network.BuildContext`` (dimension, grid, scene network settings, builder).
 
     ``network`` is the ``NetworkParams`` its links' spring law is calibrated with; ``attached``
     whether it is anchored to the floor.

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import xarray as xr
 
+from biofilm_ib.cf import OPEN
+
 RESULT = "result"
 SWEEP = "sweep"
 KINDS = (RESULT, SWEEP)
@@ -156,7 +158,7 @@ def open_result(path: str | os.PathLike, program: str, want: str = RESULT) -> xr
     if not netcdf:
         raise ReaderError(f"{path}: not a netCDF file")
     try:
-        with xr.open_dataset(path) as opened:
+        with xr.open_dataset(path, **OPEN) as opened:
             require(opened, want, program, str(path))
             ds = opened.load()
     except ReaderError:

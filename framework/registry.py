@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import functools
 import importlib
+import importlib.metadata
 import pkgutil
 from typing import Any
 
 import pluggy
 
-from biofilm_ib import hookspecs
-from biofilm_ib.errors import ConfigError
+from biofilm_ib import contract, hookspecs
+from biofilm_ib.errors import ConfigError, PluginError
 from biofilm_ib.families import FAMILIES
 
 
@@ -49,10 +50,12 @@ class Registry:
                         raise ConfigError(
                             f"{name} plugin name '{key}' is registered twice, by "
                             f"{self._origin[(name, key)]} and {impl.plugin_name}")
-                    table[key] = obj
-                    origin = getattr(impl.plugin, "__name__", impl.plugin_name)
+                    origin = getattr(impl.plugin, "__name__", None) or \
+                        f"{type(impl.plugin).__module__}.{type(impl.plugin).__qualname__}"
                     if id(impl.plugin) in dists:
                         origin += f", {dists[id(impl.plugin)]}"
+                    contract.check(name, key, obj, origin, impl.plugin)
+                    table[key] = obj
                     self._origin[(name, key)] = origin
             self._families[name] = table
 
@@ -70,6 +73,19 @@ class Registry:
             raise ConfigError(f"unknown {family} '{name}'; known {family} names: "
                               f"{', '.join(sorted(table)) or '(none)'}")
         return table[name]
+
+    def build(self, family: str, choice: Any, *context: Any, where: str | None = None) -> Any:
+        """The implementation ``choice.name`` of ``family`` constructed with the family's
+        ``context`` and the typed settings ``choice.params``: the one place a plugin is built.
+        A setting its constructor refuses (a ValueError) becomes a one-line ConfigError naming
+        ``where`` (by default the family's config group)."""
+        cls = self.get(family, choice.name)
+        try:
+            return cls(*context, **choice.params)
+        except ConfigError:
+            raise
+        except ValueError as exc:  # a TypeError is a bug in the plugin: keep its traceback
+            raise ConfigError(f"{where or family}: {exc}") from None
 
     def origin(self, family: str, name: str) -> str:
         """Which plugin module provided an implementation (and its distribution, for one
@@ -89,6 +105,26 @@ class Registry:
                        for _, dist in self.manager.list_plugin_distinfo()})
 
 
+#: the top-level packages of protocols 1 and 2, before the one namespace ``biofilm_ib``
+_OLD_NAMESPACES = ("framework", "plugins")
+
+
+def _import_entry_points() -> None:
+    """Import every plugin package of the entry-point group, so that one that cannot be
+    imported is refused in one line naming its distribution (not a traceback at start-up)."""
+    for entry in importlib.metadata.entry_points(group=hookspecs.ENTRY_POINT_GROUP):
+        dist = f"{entry.dist.name}=={entry.dist.version}" if entry.dist else "unknown"
+        try:
+            entry.load()
+        except ImportError as exc:
+            hint = ""
+            if isinstance(exc, ModuleNotFoundError) and exc.name in _OLD_NAMESPACES:
+                hint = (f"; the core moved from '{exc.name}' to biofilm_ib in protocol 3: "
+                        f"import from biofilm_ib.plugin ({contract.CHANGELOG})")
+            raise PluginError(f"plugin package {dist} (entry point {entry.name} = "
+                              f"{entry.value}) cannot be imported: {exc}{hint}") from None
+
+
 def make_manager(extra_plugins: tuple[Any, ...] = (), entry_points: bool = True
                  ) -> pluggy.PluginManager:
     """A plugin manager with the built-ins, the entry-point plugins and ``extra_plugins``."""
@@ -97,6 +133,7 @@ def make_manager(extra_plugins: tuple[Any, ...] = (), entry_points: bool = True
     for module in _builtin_modules():
         manager.register(module, name=module.__name__)
     if entry_points:
+        _import_entry_points()
         manager.load_setuptools_entrypoints(hookspecs.ENTRY_POINT_GROUP)
     for plugin in extra_plugins:
         manager.register(plugin)

@@ -47,7 +47,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from biofilm_ib import timestep
-from biofilm_ib.errors import ConfigError
 from biofilm_ib.grid import CHANNEL
 from biofilm_ib.guard import Guard
 from biofilm_ib.ib import SpreadingOperator
@@ -145,27 +144,14 @@ def stop_between_steps(sim: Simulation) -> Iterator[None]:
             signal.signal(number, old)
 
 
-def build(registry: Registry, family: str, choice, *context, where: str | None = None):
-    """An implementation of ``family`` built from a ``PluginChoice`` and its context; a bad
-    setting the constructor refuses becomes a one-line ConfigError naming ``where`` (by default
-    the family's config group)."""
-    cls = registry.get(family, choice.name)
-    try:
-        return cls(*context, **choice.params)
-    except ConfigError:
-        raise
-    except ValueError as exc:  # a TypeError is a bug in the plugin: keep its traceback
-        raise ConfigError(f"{where or family}: {exc}") from None
-
-
 class Simulation:
     """A scene materialised: its components, its State and the phases of a step."""
 
     def __init__(self, spec: RunSpec, registry: Registry):
         self.spec = spec
         self.grid = grid = spec.grid
-        self.solver = build(registry, "solver", spec.solver, grid, spec.fluid)
-        self.integrator = build(registry, "integrator", spec.integrator)
+        self.solver = registry.build("solver", spec.solver, grid, spec.fluid)
+        self.integrator = registry.build("integrator", spec.integrator)
         velocity = grid.zero_velocity()
         if spec.initial_flow == "couette" and grid.kind == CHANNEL:
             z = grid.coordinates(grid.dim - 1, 0.5)
@@ -177,7 +163,7 @@ class Simulation:
         self.kernel = self.mechanics = None
         positions = table = None
         if spec.bodies:
-            self.kernel = build(registry, "kernel", spec.kernel)
+            self.kernel = registry.build("kernel", spec.kernel)
             pieces = [b.body.materialise(rng) for b in spec.bodies]
             names = [b.body.name for b in spec.bodies]
             self.network = Network.join(names, pieces, [b.body.attached for b in spec.bodies],
@@ -212,8 +198,8 @@ class Simulation:
         groups = []
         for members in keys.values():
             first = self.spec.bodies[members[0]]
-            law = build(registry, "spring", first.spring, self.grid.dim, first.body.network)
-            rule = build(registry, "breakage", self.spec.breakage, law, first.body.network)
+            law = registry.build("spring", first.spring, self.grid.dim, first.body.network)
+            rule = registry.build("breakage", self.spec.breakage, law, first.body.network)
             links = None
             if len(keys) > 1:
                 links = np.flatnonzero(np.isin(self.network.link_body, members))

@@ -12,6 +12,7 @@ import pytest
 import xarray as xr
 
 import biofilm_ib
+from biofilm_ib.cf import OPEN, TIME_UNITS
 from biofilm_ib.config import resolve
 from biofilm_ib.errors import ConfigError, SimulationUnstable
 from biofilm_ib.lid import LidSchedule
@@ -30,7 +31,7 @@ def test_run_returns_and_writes_the_documented_dataset(tmp_path):
     for name in REQUIRED_SERIES:
         assert ds[name].dims == ("time",)
         assert "units" in ds[name].attrs and "long_name" in ds[name].attrs
-    assert ds.time.attrs["units"] == "s"
+    assert ds.time.attrs["units"] == TIME_UNITS and ds.time.attrs["standard_name"] == "time"
     assert ds.velocity_x.dims == ("snapshot_time", "z", "x")
     assert ds.velocity_z.dims == ("snapshot_time", "z", "x")
     assert ds.position.dims == ("snapshot_time", "particle", "axis")
@@ -39,7 +40,7 @@ def test_run_returns_and_writes_the_documented_dataset(tmp_path):
         assert key in ds.attrs
     assert ds.attrs["steps"] == 20
     assert "scene:" in ds.attrs["config"]
-    with xr.open_dataset(tmp_path / "result.nc") as on_disk:
+    with xr.open_dataset(tmp_path / "result.nc", **OPEN) as on_disk:
         xr.testing.assert_allclose(on_disk.load().intact_links, ds.intact_links)
         assert on_disk.attrs["seed"] == 0
     assert (tmp_path / "figure.png").stat().st_size > 10_000
@@ -189,7 +190,7 @@ def test_command_line_run_and_multirun(tmp_path):
     done = _cli(QUICK + ["kernel=peskin3", "hydra.run.dir=run"], tmp_path)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "run" / "result.nc").exists() and (tmp_path / "run" / "figure.png").exists()
-    with xr.open_dataset(tmp_path / "run" / "result.nc") as ds:
+    with xr.open_dataset(tmp_path / "run" / "result.nc", **OPEN) as ds:
         assert "kernel=peskin3" in ds.attrs["plugins"]
     sweep = _cli(["--multirun", *QUICK, "observers.figure=false", "spring.G=0.5,2",
                   "hydra.sweep.dir=sweep"], tmp_path)

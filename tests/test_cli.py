@@ -19,6 +19,7 @@ from interruptions import interrupt_at, kill_after_first_checkpoint
 
 import biofilm_ib
 from biofilm_ib import checkpoint
+from biofilm_ib.cf import OPEN
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 QUIET = ["observers.progress=false", "observers.figure=false"]
@@ -137,7 +138,7 @@ def test_ctrl_c_and_sigterm_checkpoint_and_print_the_resume_command(tmp_path, si
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == status, err
     assert (run_dir / checkpoint.CHECKPOINT_NAME).exists()  # written at the signal: no schedule
-    with xr.open_dataset(run_dir / "result.nc") as partial:
+    with xr.open_dataset(run_dir / "result.nc", **OPEN) as partial:
         assert partial.attrs["complete"] == 0 and partial.attrs["steps"] > 0
     line = err.strip().splitlines()[-1]
     command = line.split("continue with: ", 1)[1]
@@ -150,8 +151,8 @@ def test_ctrl_c_and_sigterm_checkpoint_and_print_the_resume_command(tmp_path, si
     assert resumed.returncode == 0, resumed.stderr
     reference = _cli([*LONG, "hydra.run.dir=reference"], tmp_path)
     assert reference.returncode == 0
-    with xr.open_dataset(run_dir / "result.nc") as a, \
-            xr.open_dataset(tmp_path / "reference" / "result.nc") as b:
+    with xr.open_dataset(run_dir / "result.nc", **OPEN) as a, \
+            xr.open_dataset(tmp_path / "reference" / "result.nc", **OPEN) as b:
         assert a.attrs["resumed"] == 1
         xr.testing.assert_identical(a.drop_attrs(deep=False), b.drop_attrs(deep=False))
     assert not checkpoint.paths(run_dir)
@@ -182,7 +183,7 @@ def test_a_preemption_signal_checkpoints_then_hands_over_to_the_launcher(tmp_pat
     _, err = proc.communicate(timeout=120)
     assert (tmp_path / "requeued").read_text() == str(int(signal.SIGUSR1))
     assert (run_dir / checkpoint.CHECKPOINT_NAME).exists(), err
-    with xr.open_dataset(run_dir / "result.nc") as partial:
+    with xr.open_dataset(run_dir / "result.nc", **OPEN) as partial:
         assert partial.attrs["complete"] == 0
 
 
@@ -193,7 +194,7 @@ def test_a_rerun_sweep_resumes_an_interrupted_job_and_skips_finished_ones(tmp_pa
     first = _cli(args, tmp_path)
     assert first.returncode == 0, first.stderr
     job = tmp_path / "sweep" / "1"
-    with xr.open_dataset(job / "result.nc") as ds:
+    with xr.open_dataset(job / "result.nc", **OPEN) as ds:
         finished = ds.load()
     stamp = (tmp_path / "sweep" / "0" / "result.nc").stat().st_mtime_ns
     # job 1 interrupted half-way, as a preempted job would be: a checkpoint, a partial result
@@ -205,7 +206,7 @@ def test_a_rerun_sweep_resumes_an_interrupted_job_and_skips_finished_ones(tmp_pa
     second = _cli(args, tmp_path)
     assert second.returncode == 0, second.stderr
     assert (tmp_path / "sweep" / "0" / "result.nc").stat().st_mtime_ns == stamp  # skipped
-    with xr.open_dataset(job / "result.nc") as again:
+    with xr.open_dataset(job / "result.nc", **OPEN) as again:
         assert again.attrs["resumed"] == 1 and again.attrs["complete"] == 1
         xr.testing.assert_identical(again.drop_attrs(deep=False),
                                     finished.drop_attrs(deep=False))
@@ -222,7 +223,7 @@ def test_a_damaged_checkpoint_costs_one_interval_and_none_readable_is_one_line(t
     resumed = _cli([*args, "resume=true"], tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     assert "unreadable" in resumed.stdout + resumed.stderr
-    with xr.open_dataset(run_dir / "result.nc") as ds:
+    with xr.open_dataset(run_dir / "result.nc", **OPEN) as ds:
         assert ds.attrs["complete"] == 1 and ds.attrs["resumed"] == 1
     # neither readable: one line, exit 2
     for name in (checkpoint.CHECKPOINT_NAME, checkpoint.PREVIOUS_NAME):

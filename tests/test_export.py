@@ -20,6 +20,7 @@ import pytest
 import xarray as xr
 
 import biofilm_ib
+from biofilm_ib.cf import OPEN
 from biofilm_ib.export import export, main
 
 meshio = pytest.importorskip("meshio")
@@ -53,7 +54,7 @@ def runs(tmp_path_factory):
     for name, overrides in RUNS.items():
         outdir = tmp_path_factory.mktemp(name)
         biofilm_ib.run(biofilm_ib.compose([*overrides, *QUIET]), outdir=outdir, progress=False)
-        with xr.open_dataset(outdir / "result.nc") as src:
+        with xr.open_dataset(outdir / "result.nc", **OPEN) as src:
             ds = src.load()
         folder = outdir / "vtk"
         export(ds, folder, name="result")

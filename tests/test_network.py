@@ -14,6 +14,7 @@ import pytest
 
 from biofilm_ib import registry
 from biofilm_ib.calibration import slab_modulus
+from biofilm_ib.config import make_shape
 from biofilm_ib.grid import Grid
 from biofilm_ib.network import (
     LatticeBody,
@@ -21,7 +22,6 @@ from biofilm_ib.network import (
     build_network,
     link_forces,
     link_geometry,
-    make_shape,
 )
 
 TOL = 1e-12  # O(1) lengths and forces; only round-off is allowed

@@ -22,6 +22,7 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from biofilm_ib.calibration import slab_modulus, stiffness_matrix
+from biofilm_ib.config import make_shape
 from biofilm_ib.grid import Grid
 from biofilm_ib.network import (
     LatticeBody,
@@ -29,7 +30,6 @@ from biofilm_ib.network import (
     build_network,
     link_forces,
     link_geometry,
-    make_shape,
 )
 from biofilm_ib.registry import default_registry
 

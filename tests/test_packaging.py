@@ -72,10 +72,9 @@ def test_a_folder_with_its_own_plugins_and_framework_packages_changes_nothing(tm
     import subprocess
     import sys
 
-    for name in ("plugins", "framework"):
-        (tmp_path / name).mkdir()
-        (tmp_path / name / "__init__.py").write_text(
-            f"raise ImportError('the folder’s own {name} package was imported')\n")
+    from shadows import shadowing_packages
+
+    shadowing_packages(tmp_path)
     code = ("import biofilm_ib\n"
             "from biofilm_ib.registry import default_registry\n"
             "print(default_registry().available()['solver'])\n"

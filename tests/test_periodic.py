@@ -91,7 +91,7 @@ def test_shift_by_whole_cells_gives_the_same_run_shifted(dim: int, solver: str) 
     np.testing.assert_array_equal(moved.link_intact_final.values.sum(),
                                   base.link_intact_final.values.sum())
     disturbed = 0.0
-    for axis in base.position.axis.values:
+    for axis in base.axis_name.values:
         name = f"velocity_{axis}"
         a, b = base[name].isel(snapshot_time=-1), moved[name].isel(snapshot_time=-1)
         np.testing.assert_allclose(b.values, a.roll(rolls).values, rtol=0, atol=1e-14)

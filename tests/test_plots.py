@@ -19,6 +19,7 @@ from PIL import Image
 
 import biofilm_ib
 from biofilm_ib import plots
+from biofilm_ib.cf import OPEN
 
 PLOT = str(Path(sys.executable).with_name("biofilm-ib-plot"))
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -41,7 +42,7 @@ def runs(tmp_path_factory):
         folder = tmp_path_factory.mktemp(name)
         biofilm_ib.run(biofilm_ib.compose([*overrides, "observers.progress=false"]),
                       outdir=folder, progress=False)
-        with xr.open_dataset(folder / "result.nc") as opened:
+        with xr.open_dataset(folder / "result.nc", **OPEN) as opened:
             out[name] = (folder, opened.load())
     return out
 

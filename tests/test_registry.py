@@ -26,10 +26,16 @@ FAMILIES = {
 
 
 class MyLaw:
-    """A stand-in spring law; the registry only stores the class."""
+    """A stand-in spring law (Hookean with unit stiffness)."""
 
-    needs_rate = False
-    relaxes = False
+    def __init__(self, dim, network):
+        pass
+
+    def tension(self, length, rest, memory=None, elapsed=0.0):
+        return length - rest
+
+    def energy(self, length, rest):
+        return 0.5 * (length - rest) ** 2
 
 
 class MyLawPlugin:

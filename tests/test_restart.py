@@ -14,6 +14,7 @@ from interruptions import interrupt_at, kill_after_first_checkpoint
 
 import biofilm_ib
 from biofilm_ib import checkpoint
+from biofilm_ib.cf import OPEN
 from biofilm_ib.output import write_atomic
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
@@ -34,7 +35,7 @@ def _same_result(a: xr.Dataset, b: xr.Dataset) -> None:
 
 def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
     biofilm_ib.run(biofilm_ib.compose(RUN), outdir=tmp_path / "ref", progress=False)
-    with xr.open_dataset(tmp_path / "ref" / "result.nc") as ref:  # both read back from disk
+    with xr.open_dataset(tmp_path / "ref" / "result.nc", **OPEN) as ref:  # both read back from disk
         reference = ref.load()
     run_dir = tmp_path / "killed"
     ckpt = kill_after_first_checkpoint([CLI, *RUN, f"hydra.run.dir={run_dir}"], run_dir,
@@ -42,7 +43,7 @@ def test_sigkilled_run_resumed_gives_the_uninterrupted_result(tmp_path):
     done = subprocess.run([CLI, *RUN, "resume=true", f"hydra.run.dir={run_dir}"], cwd=tmp_path,
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    with xr.open_dataset(run_dir / "result.nc") as resumed:
+    with xr.open_dataset(run_dir / "result.nc", **OPEN) as resumed:
         assert resumed.attrs["resumed"] == 1 and resumed.attrs["complete"] == 1
         _same_result(reference, resumed.load())
     assert not ckpt.exists()  # a complete result leaves nothing to resume
@@ -55,7 +56,7 @@ def test_ctrl_c_writes_an_incomplete_result_and_a_checkpoint_that_resumes(tmp_pa
     interrupt_at(monkeypatch, 150)
     partial = biofilm_ib.run(cfg, outdir=tmp_path, progress=False)
     assert partial.attrs["complete"] == 0 and partial.attrs["steps"] == 150
-    with xr.open_dataset(tmp_path / "result.nc") as on_disk:
+    with xr.open_dataset(tmp_path / "result.nc", **OPEN) as on_disk:
         assert on_disk.attrs["complete"] == 0
     monkeypatch.undo()
     resumed = biofilm_ib.run(biofilm_ib.compose(RUN + ["resume=true"]), outdir=tmp_path,
@@ -112,7 +113,7 @@ def test_a_failed_write_leaves_the_previous_file(tmp_path, monkeypatch):
         write_atomic(xr.Dataset({"a": ("t", np.arange(5.0))}), path)
     assert "\n" not in str(caught.value) and str(path) in str(caught.value)
     monkeypatch.undo()
-    with xr.open_dataset(path) as ds:
+    with xr.open_dataset(path, **OPEN) as ds:
         assert ds.a.size == 3
     assert list(tmp_path.iterdir()) == [path]
 

@@ -24,6 +24,7 @@ from interruptions import interrupt_at
 
 import biofilm_ib
 from biofilm_ib import api, checkpoint
+from biofilm_ib.cf import OPEN
 from biofilm_ib.collect import COMPLETE, FAILED, verdict
 from biofilm_ib.errors import ConfigWarning
 
@@ -135,7 +136,7 @@ def ragged_sweep(tmp_path_factory):
     assert done.returncode == 0, done.stderr
     results = {}
     for n in "01":
-        with xr.open_dataset(folder / "sweep" / n / "result.nc") as ds:
+        with xr.open_dataset(folder / "sweep" / n / "result.nc", **OPEN) as ds:
             results[int(n)] = ds.load()
     return folder / "sweep", results
 
@@ -249,6 +250,6 @@ def test_a_result_too_large_for_its_filesystem_is_one_line_and_is_saved_elsewher
     assert "it needs " in line and "MB" in line
     saved = list(spare.glob("biofilm-ib-*-result.nc"))
     assert len(saved) == 1 and str(saved[0]) in line
-    with xr.open_dataset(saved[0]) as ds:
+    with xr.open_dataset(saved[0], **OPEN) as ds:
         assert ds.attrs["complete"] == 1 and ds.sizes["snapshot_time"] == 11
     assert not list((tiny_folder / "run").glob("result.nc*"))  # nothing half-written

@@ -19,6 +19,7 @@ import pytest
 import xarray as xr
 
 import biofilm_ib
+from biofilm_ib.cf import OPEN
 
 CLI = str(Path(sys.executable).with_name("biofilm-ib"))
 COLLECT = str(Path(sys.executable).with_name("biofilm-ib-collect"))
@@ -49,12 +50,12 @@ def test_the_collector_gathers_a_sweep_with_typed_settings_and_statuses(sweep_2x
     assert ds.attrs["swept"] == "spring.G dt"
     # the runs' samples: 41 at dt = 2.5e-4 s, 251 (every step) at 2e-5 s; each its own
     assert ds.time.dims == ("run", "sample") and ds.sizes["sample"] == 251
-    with xr.open_dataset(sweep_2x2 / "0" / "result.nc") as a:
+    with xr.open_dataset(sweep_2x2 / "0" / "result.nc", **OPEN) as a:
         np.testing.assert_array_equal(ds.time.values[0, :41], a.time.values)
     assert np.isfinite(ds.kinetic_energy.values[0]).sum() == 41
     assert np.all(np.isnan(ds.kinetic_energy.values[2]))
     # the runs' own numbers, against the jobs' own files
-    with xr.open_dataset(sweep_2x2 / "1" / "result.nc") as one:
+    with xr.open_dataset(sweep_2x2 / "1" / "result.nc", **OPEN) as one:
         np.testing.assert_array_equal(ds.elastic_energy.values[1], one.elastic_energy.values)
         assert float(ds.wall_clock_seconds[1]) == one.attrs["wall_clock_seconds"]
     np.testing.assert_array_equal(ds.dt_used.values, [2.5e-4, 2e-5, np.nan, 2e-5])
@@ -92,7 +93,7 @@ def test_to_frame_has_each_attached_body_s_detachment(tmp_path):
     for body in ("streamer", "left", "right"):
         assert final[f"detachment_time_{body}"].isna().all()
         assert final[f"detached_fraction_{body}"].tolist() == [0.0, 0.0]
-    with xr.open_dataset(tmp_path / "sweep" / "1" / "result.nc") as one:
+    with xr.open_dataset(tmp_path / "sweep" / "1" / "result.nc", **OPEN) as one:
         assert final.loc[1, "detached_fraction_left"] == float(one.detached_fraction_left[-1])
 
 
@@ -105,7 +106,7 @@ def test_a_missing_job_is_reported_and_the_command_writes_the_file(sweep_2x2, tm
                           timeout=120)
     assert done.returncode == 0, done.stderr
     assert "4 runs (2 complete, 1 failed, 1 missing)" in done.stdout
-    with xr.open_dataset(tmp_path / "sweep.nc") as ds:
+    with xr.open_dataset(tmp_path / "sweep.nc", **OPEN) as ds:
         assert list(ds.status.values) == ["complete", "missing", "failed", "complete"]
         assert ds.dt.values[1] == 2e-5  # known from the sweep's definition
     table = pd.read_csv(tmp_path / "sweep.csv")
@@ -163,7 +164,7 @@ def test_a_timed_out_submitit_job_is_requeued_and_resumes_from_its_checkpoint(tm
                                 "hydra.run.dir=reference"], cwd=tmp_path, capture_output=True,
                                text=True, timeout=600)
     assert reference.returncode == 0, reference.stderr
-    with xr.open_dataset(path / "0" / "result.nc") as a, \
-            xr.open_dataset(tmp_path / "reference" / "result.nc") as b:
+    with xr.open_dataset(path / "0" / "result.nc", **OPEN) as a, \
+            xr.open_dataset(tmp_path / "reference" / "result.nc", **OPEN) as b:
         assert a.attrs["resumed"] >= 1
         xr.testing.assert_identical(a.drop_attrs(deep=False), b.drop_attrs(deep=False))

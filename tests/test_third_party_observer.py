@@ -20,8 +20,10 @@ import numpy as np
 import pytest
 import xarray as xr
 from interruptions import kill_after_first_checkpoint
+from shadows import shadowing_packages
 
 from biofilm_ib import checkpoint
+from biofilm_ib.cf import OPEN
 from biofilm_ib.state import decode
 
 PACKAGE = Path(__file__).resolve().parent / "third_party" / "summit_observer"
@@ -42,6 +44,7 @@ def plugin_env(tmp_path):
     (info / "entry_points.txt").write_text(
         "[biofilm_ib.plugins]\n" + "".join(f"{k} = {v}\n" for k, v in points.items()))
     path = os.pathsep.join([str(tmp_path / "site"), str(PACKAGE)])
+    shadowing_packages(tmp_path)  # the runs' folder holds plugins/ and framework/ of its own
     return dict(os.environ, PYTHONPATH=path)
 
 
@@ -76,7 +79,7 @@ def test_runs_records_its_series_and_attributes(tmp_path, plugin_env):
                  "observers.snapshots.interval=0.005", "observers.figure=false",
                  "hydra.run.dir=run"], tmp_path, plugin_env)
     assert done.returncode == 0, done.stderr
-    with xr.open_dataset(tmp_path / "run" / "result.nc") as ds:
+    with xr.open_dataset(tmp_path / "run" / "result.nc", **OPEN) as ds:
         assert DIST in ds.attrs["third_party_plugins"]
         assert ds.attrs["summit_top"] == 3 and "top: 3" in ds.attrs["config"]
         height = ds.summit_height
@@ -117,7 +120,7 @@ ELLIPSE = ["scene=relaxing_ellipse", "scene.domain.Nx=32", "scene.domain.Nz=32",
 def test_record_survives_a_kill_and_resume(tmp_path, plugin_env):
     ref = _cli([*ELLIPSE, "hydra.run.dir=ref"], tmp_path, plugin_env)
     assert ref.returncode == 0, ref.stderr
-    with xr.open_dataset(tmp_path / "ref" / "result.nc") as ds:
+    with xr.open_dataset(tmp_path / "ref" / "result.nc", **OPEN) as ds:
         reference = ds.load()
     top = reference.summit_max_height.values
     assert np.all(top == reference.summit_height.values[0])  # reached at t = 0 (0.849) and never
@@ -136,7 +139,7 @@ def test_record_survives_a_kill_and_resume(tmp_path, plugin_env):
 
     done = _cli([*ELLIPSE, "resume=true", f"hydra.run.dir={run_dir}"], tmp_path, plugin_env)
     assert done.returncode == 0, done.stderr
-    with xr.open_dataset(run_dir / "result.nc") as ds:
+    with xr.open_dataset(run_dir / "result.nc", **OPEN) as ds:
         resumed = ds.load()
     assert resumed.attrs["resumed"] == 1 and resumed.attrs["complete"] == 1
     # identical, not close: the restored state is bit for bit the saved one

@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from shadows import shadowing_packages
 
+from biofilm_ib.cf import OPEN
 from biofilm_ib.network import NetworkParams
 from biofilm_ib.registry import available, get
 
@@ -32,19 +34,20 @@ def plugin_env(tmp_path):
     (info / "entry_points.txt").write_text("[biofilm_ib.plugins]\n"
                                            "stiffening = stiffening_spring\n")
     path = os.pathsep.join([str(tmp_path / "site"), str(EXAMPLE)])
+    shadowing_packages(tmp_path)  # the runs' folder holds plugins/ and framework/ of its own
     return dict(os.environ, PYTHONPATH=path)
 
 
 def test_listed_composed_run_and_recorded(tmp_path, plugin_env):
     listing = subprocess.run([BIN / "biofilm-ib-plugins"], capture_output=True, text=True,
-                             env=plugin_env, timeout=60, check=True).stdout
+                             env=plugin_env, timeout=60, check=True, cwd=tmp_path).stdout
     assert "stiffening" in listing and "stiffening-spring==0.1" in listing
     done = subprocess.run(
         [BIN / "biofilm-ib", "spring=stiffening", "spring.beta=5", "duration=0.005",
          "observers.figure=false", "hydra.run.dir=run"],
         cwd=tmp_path, capture_output=True, text=True, env=plugin_env, timeout=120)
     assert done.returncode == 0, done.stderr
-    with xr.open_dataset(tmp_path / "run" / "result.nc") as ds:
+    with xr.open_dataset(tmp_path / "run" / "result.nc", **OPEN) as ds:
         assert "spring=stiffening" in ds.attrs["plugins"]
         assert "stiffening-spring==0.1" in ds.attrs["third_party_plugins"]
         assert "beta: 5" in ds.attrs["config"]
@@ -52,6 +55,26 @@ def test_listed_composed_run_and_recorded(tmp_path, plugin_env):
                          cwd=tmp_path, capture_output=True, text=True, env=plugin_env,
                          timeout=120)
     assert bad.returncode == 2 and "allowed here: name, kappa, beta" in bad.stderr
+
+
+def test_the_example_package_installs_registers_and_runs(tmp_path):
+    """A real install (pip, the package's own pyproject.toml) into a folder of its own, used
+    from a folder that holds its own plugins/ and framework/ packages."""
+    site = tmp_path / "site"
+    done = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps",
+                           "--target", site, EXAMPLE], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (site / "stiffening_spring.py").is_file()
+    work = shadowing_packages(tmp_path / "work")  # makes the folder too
+    env = dict(os.environ, PYTHONPATH=str(site))
+    run = subprocess.run([BIN / "biofilm-ib", "spring=stiffening", "duration=0.005",
+                          "observers.figure=false", "observers.progress=false",
+                          "hydra.run.dir=run"], cwd=work, capture_output=True, text=True,
+                         env=env, timeout=120)
+    assert run.returncode == 0, run.stderr
+    with xr.open_dataset(work / "run" / "result.nc", **OPEN) as ds:
+        assert "stiffening-spring==0.1" in ds.attrs["third_party_plugins"]
 
 
 def test_example_law_meets_the_spring_contract():

@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import NetworkParams
+from biofilm_ib.plugin import NetworkParams, hookimpl
 
 
 class Stiffening:

@@ -18,11 +18,17 @@ from typing import Annotated
 
 import numpy as np
 
-from biofilm_ib.config import check_network
-from biofilm_ib.doc import Doc
-from biofilm_ib.errors import ConfigError, ConfigWarning
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import BodyPiece, BuildContext, NetworkParams, fill_lattice, lattice_nodes
+from biofilm_ib.plugin import (
+    BodyPiece,
+    BuildContext,
+    ConfigError,
+    ConfigWarning,
+    Doc,
+    NetworkParams,
+    fill_lattice,
+    hookimpl,
+    lattice_nodes,
+)
 
 #: Network spacing limits, in kernel supports (4 h for peskin4, 3 h for peskin3).  Beyond one
 #: support the kernels of neighbouring lattice sites no longer overlap: the fluid between them
@@ -56,7 +62,7 @@ class Lattice:
             except TypeError:
                 raise ConfigError(f"{where_net}.d0: missing; give it here or in "
                                   f"scene.network") from None
-            check_network(params, where_net)
+            params.check(where_net)
         elif context.network is None:
             raise ConfigError("scene.network: missing; a scene with lattice bodies needs d0, "
                               "perturbation and cutoff")

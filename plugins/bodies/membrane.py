@@ -19,10 +19,15 @@ from typing import Annotated
 
 import numpy as np
 
-from biofilm_ib.doc import Doc
-from biofilm_ib.errors import ConfigError
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import BodyPiece, BuildContext, NetworkParams, distances
+from biofilm_ib.plugin import (
+    BodyPiece,
+    BuildContext,
+    ConfigError,
+    Doc,
+    NetworkParams,
+    distances,
+    hookimpl,
+)
 
 #: samples of the curve per point, for placing the points equally in arc length
 OVERSAMPLING = 64

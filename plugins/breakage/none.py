@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import NetworkParams
-from biofilm_ib.protocols import SpringLaw
+from biofilm_ib.plugin import NetworkParams, SpringLaw, hookimpl
 
 
 class NoBreakage:

@@ -11,10 +11,7 @@ from typing import Annotated
 
 import numpy as np
 
-from biofilm_ib.doc import Doc
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import NetworkParams
-from biofilm_ib.protocols import SpringLaw
+from biofilm_ib.plugin import Doc, NetworkParams, SpringLaw, hookimpl
 
 
 class StrainBreakage:

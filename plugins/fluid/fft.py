@@ -36,10 +36,6 @@ from typing import Annotated
 
 import numpy as np
 
-from biofilm_ib.doc import Doc
-from biofilm_ib.errors import ConfigError
-from biofilm_ib.grid import Grid
-from biofilm_ib.hookspecs import hookimpl
 from biofilm_ib.operators import (
     centred_increment,
     divergence,
@@ -47,7 +43,7 @@ from biofilm_ib.operators import (
     laplacian,
     update_pressure,
 )
-from biofilm_ib.protocols import FluidProperties
+from biofilm_ib.plugin import ConfigError, Doc, FluidProperties, Grid, hookimpl
 from biofilm_ib.spectral import NORMAL, TANGENTIAL, Projection, Spectral
 
 #: step sizes whose solve tables are kept (a run uses one, plus the few shortened steps that

@@ -82,12 +82,8 @@ from typing import Annotated
 import numpy as np
 from scipy.linalg import lapack
 
-from biofilm_ib.doc import Doc
-from biofilm_ib.errors import ConfigError
-from biofilm_ib.grid import CHANNEL, Grid
-from biofilm_ib.hookspecs import hookimpl
 from biofilm_ib.operators import centred_increment, divergence, explicit_increment, update_pressure
-from biofilm_ib.protocols import FluidProperties
+from biofilm_ib.plugin import CHANNEL, ConfigError, Doc, FluidProperties, Grid, hookimpl
 from biofilm_ib.spectral import Projection, Spectral
 
 #: boundary kinds of a line: cyclic; wall with unknowns on faces (end diagonal -2, w along z);

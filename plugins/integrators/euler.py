@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.simulation import Simulation, StepReport
+from biofilm_ib.plugin import Simulation, StepReport, hookimpl
 
 NO_LINKS = np.zeros(0, dtype=np.int64)
 

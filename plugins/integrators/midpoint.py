@@ -28,8 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.simulation import Simulation, StepReport
+from biofilm_ib.plugin import Simulation, StepReport, hookimpl
 
 NO_LINKS = np.zeros(0, dtype=np.int64)
 MEMORY = "particle_velocity"  # U^{n-1/2}, in State.integrator

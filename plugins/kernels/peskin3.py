@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.plugin import hookimpl
 
 
 class Peskin3:

@@ -22,21 +22,21 @@ from pathlib import Path
 from typing import Annotated
 
 from biofilm_ib import checkpoint
-from biofilm_ib.doc import Doc
-from biofilm_ib.errors import SimulationUnstable
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.observers import (
+from biofilm_ib.plugin import (
     FAILED,
     INTERRUPTED,
     AnyOf,
+    Doc,
     EverySteps,
     EveryTime,
     EveryWall,
     Observer,
     RunContext,
     Schedule,
+    Simulation,
+    SimulationUnstable,
+    hookimpl,
 )
-from biofilm_ib.simulation import Simulation
 
 #: copying the run for the guard may cost at most this fraction of the stepping time
 KEEP_BUDGET = 0.01

@@ -32,12 +32,8 @@ from typing import Annotated
 import numpy as np
 import xarray as xr
 
-from biofilm_ib.doc import Doc
-from biofilm_ib.grid import wrap
-from biofilm_ib.hookspecs import hookimpl
 from biofilm_ib.metrics import connectivity
-from biofilm_ib.observers import EverySteps, Observer, RunContext
-from biofilm_ib.simulation import Simulation
+from biofilm_ib.plugin import Doc, EverySteps, Observer, RunContext, Simulation, hookimpl, wrap
 
 FLOOR, FREE = "floor", "free body"
 EROSION, SLOUGHING = "erosion", "sloughing"

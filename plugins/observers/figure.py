@@ -13,11 +13,15 @@ import io
 import logging
 from pathlib import Path
 
-from biofilm_ib.errors import OutputError
-from biofilm_ib.files import write_bytes_atomic
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.observers import Observer, RunContext
-from biofilm_ib.simulation import Simulation
+from biofilm_ib.plugin import (
+    OPEN,
+    Observer,
+    OutputError,
+    RunContext,
+    Simulation,
+    hookimpl,
+    write_bytes_atomic,
+)
 
 FIGURE_NAME = "figure.png"
 DPI = 150
@@ -41,7 +45,7 @@ class Figure(Observer):
 
         from biofilm_ib import plots  # matplotlib only where a figure is drawn
 
-        with xr.open_dataset(path) as opened:
+        with xr.open_dataset(path, **OPEN) as opened:
             ds = opened.load()
         try:
             fig = plots.default_figure(ds)

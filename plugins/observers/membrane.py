@@ -12,10 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.observers import Observer, RunContext
-from biofilm_ib.protocols import member
-from biofilm_ib.simulation import Simulation
+from biofilm_ib.plugin import Observer, RunContext, Simulation, hookimpl, member
 
 
 def polygon_area(points: np.ndarray) -> float:

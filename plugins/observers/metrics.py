@@ -21,11 +21,17 @@ import numpy as np
 import xarray as xr
 
 from biofilm_ib import metrics
-from biofilm_ib.doc import Doc
-from biofilm_ib.grid import CHANNEL
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.observers import EverySteps, EveryTime, Observer, RunContext
-from biofilm_ib.simulation import Simulation
+from biofilm_ib.plugin import (
+    CHANNEL,
+    Doc,
+    EverySteps,
+    EveryTime,
+    Observer,
+    RunContext,
+    Simulation,
+    hookimpl,
+    time_axis,
+)
 
 #: target number of samples when no interval is given
 SAMPLES = 200
@@ -140,7 +146,7 @@ class Metrics(Observer):
             data[name] = ("time", np.asarray(values, dtype=dtype),
                           {"units": per_depth_units(units, dim), "long_name": long_name})
         return xr.Dataset(data, coords={"time": ("time", np.asarray(self.time),
-                                                 {"units": "s", "long_name": "time"})})
+                                                 time_axis("time"))})
 
     def state(self) -> dict:
         return {"time": list(self.time), "values": {k: list(v) for k, v in self.values.items()}}

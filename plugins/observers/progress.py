@@ -12,9 +12,7 @@ import numpy as np
 from tqdm import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.observers import EverySteps, Observer, RunContext
-from biofilm_ib.simulation import Simulation
+from biofilm_ib.plugin import EverySteps, Observer, RunContext, Simulation, hookimpl
 
 #: redraws per run at most
 UPDATES = 500

@@ -18,11 +18,19 @@ import numpy as np
 import xarray as xr
 
 from biofilm_ib import metrics
-from biofilm_ib.doc import Doc
-from biofilm_ib.hookspecs import hookimpl
 from biofilm_ib.metrics import connectivity
-from biofilm_ib.observers import AnyOf, AtTimes, EveryTime, Observer, RunContext, Schedule
-from biofilm_ib.simulation import Simulation
+from biofilm_ib.plugin import (
+    AnyOf,
+    AtTimes,
+    Doc,
+    EveryTime,
+    Observer,
+    RunContext,
+    Schedule,
+    Simulation,
+    hookimpl,
+    time_axis,
+)
 
 PRECISIONS = {"double": np.float64, "single": np.float32}
 
@@ -113,7 +121,7 @@ class Snapshots(Observer):
                                          {"long_name": "1 if the particle has a path of intact "
                                                        "links to the floor"})
         coords = {"snapshot_time": ("snapshot_time", np.asarray(self.time),
-                                    {"units": "s", "long_name": "time of snapshot"})}
+                                    time_axis("time of snapshot"))}
         return xr.Dataset(data, coords=coords)
 
     def state(self) -> dict:

@@ -14,11 +14,7 @@ from typing import Annotated
 
 import numpy as np
 
-from biofilm_ib.doc import Doc
-from biofilm_ib.errors import ConfigError
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.observers import Observer, RunContext
-from biofilm_ib.simulation import Simulation
+from biofilm_ib.plugin import ConfigError, Doc, Observer, RunContext, Simulation, hookimpl
 
 
 class Tip(Observer):

@@ -6,9 +6,7 @@ from typing import Annotated
 
 import numpy as np
 
-from biofilm_ib.doc import Doc
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import BuildContext
+from biofilm_ib.plugin import BuildContext, Doc, hookimpl
 
 
 class Rectangle:

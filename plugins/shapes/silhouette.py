@@ -20,10 +20,7 @@ from typing import Annotated
 
 import numpy as np
 
-from biofilm_ib.doc import Doc
-from biofilm_ib.errors import ConfigError
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import BuildContext
+from biofilm_ib.plugin import BuildContext, ConfigError, Doc, hookimpl
 
 #: grey levels a binary image may hold besides pure black and white (anti-aliasing is refused)
 BINARY_TOLERANCE = 0.02
@@ -34,7 +31,7 @@ def find_image(name: str) -> Path:
     path = Path(name)
     if path.is_file():
         return path
-    from biofilm_ib.api import CONFIG_DIR
+    from biofilm_ib.plugin import CONFIG_DIR
 
     shipped = Path(CONFIG_DIR) / name
     if not path.is_absolute() and shipped.is_file():

@@ -20,9 +20,7 @@ from typing import Annotated
 import numpy as np
 
 from biofilm_ib.calibration import modulus_coefficient, per_link
-from biofilm_ib.doc import Doc
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import NetworkParams
+from biofilm_ib.plugin import Doc, NetworkParams, hookimpl
 
 #: lattices the network calibration knows (a membrane's curve is not one)
 CALIBRATED_LATTICES = ("hexagonal",)

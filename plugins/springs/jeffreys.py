@@ -36,9 +36,7 @@ from typing import Annotated
 import numpy as np
 
 from biofilm_ib.calibration import per_link
-from biofilm_ib.doc import Doc
-from biofilm_ib.hookspecs import hookimpl
-from biofilm_ib.network import NetworkParams
+from biofilm_ib.plugin import Doc, NetworkParams, hookimpl
 
 
 def relaxation_weights(elapsed: float, relaxation_time: float) -> tuple[float, float]:

@@ -29,6 +29,7 @@ import numpy as np
 import xarray as xr
 
 from biofilm_ib import export, plots
+from biofilm_ib.cf import OPEN
 from biofilm_ib.grid import minimum_image, result_grid
 from biofilm_ib.output import write_atomic
 
@@ -125,7 +126,7 @@ def draw(name: str) -> dict:
     """The figures, the movie and (streamer, mushroom) the ParaView files of one run."""
     _, times = SCENES[name]
     folder = RUNS / name
-    with xr.open_dataset(folder / "result.nc") as opened:
+    with xr.open_dataset(folder / "result.nc", **OPEN) as opened:
         ds = opened.load()
     out = {"wall_clock_seconds": round(float(ds.attrs["wall_clock_seconds"]), 1),
            "steps": int(ds.attrs["steps"]),

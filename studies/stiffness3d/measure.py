@@ -34,8 +34,9 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from biofilm_ib.calibration import slab_modulus, stiffness_matrix
+from biofilm_ib.config import make_shape
 from biofilm_ib.grid import Grid
-from biofilm_ib.network import LatticeBody, NetworkParams, build_network, make_shape
+from biofilm_ib.network import LatticeBody, NetworkParams, build_network
 from biofilm_ib.registry import default_registry
 
 SQ2 = np.sqrt(2.0)

@@ -45,6 +45,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from biofilm_ib.cf import OPEN
 from biofilm_ib.reference import (
     channel_mode_rate,
     couette_semi_discrete,
@@ -130,7 +131,7 @@ def load() -> tuple[pd.DataFrame, dict]:
     conceptual: list[dict] = []
     extra: dict = {}
     for path in sorted(RUNS.glob("*/*.nc")):
-        with xr.open_dataset(path) as ds:
+        with xr.open_dataset(path, **OPEN) as ds:
             ds.load()
         a = ds.attrs
         if a.get("failed"):

@@ -1,0 +1,97 @@
+"""The plugin-facing surface of biofilm-ib: the one import a plugin author needs.
+
+Everything in ``__all__`` is the stable contract of protocol ``PROTOCOL_VERSION``: it changes
+only with a new protocol version and an entry in the changelog of ``docs/architecture.md``.
+Every other module of the core may change between releases; plugins (the built-ins included,
+``tests/test_plugin_imports.py``) import from here, and from the leaf utilities named in
+``LEAF_UTILITIES``, only::
+
+    from biofilm_ib.plugin import Doc, NetworkParams, hookimpl
+
+    class MyLaw:
+        \"\"\"...\"\"\"
+        def __init__(self, dim: int, network: NetworkParams, G: float = 1.0): ...
+
+    @hookimpl
+    def biofilm_ib_spring_laws():
+        return {"mylaw": MyLaw}
+
+What each family's constructor receives (its context) and must provide (its protocol) is in
+``biofilm_ib.families`` and the protocols below; members a plugin may leave out are in
+``OPTIONAL``.  A plugin module may declare ``BIOFILM_IB_PROTOCOL = 3`` (the version it was
+written for); the registry checks every implementation against its family when it registers.
+
+``Simulation``: an integrator drives a step through its phases, and may call exactly these:
+``weights``, ``interpolate``, ``move``, ``evaluate_forces``, ``state_forces``, ``spread``,
+``fluid_step``, ``fluid_centred_step``, ``commit`` and ``lid``, and reads ``state`` (time,
+velocity, positions), ``grid`` and ``network``.  Observers read a ``Simulation`` (also its
+``spec``, ``last_step``, ``n_steps``, ``finished`` and ``failure``) and never change it.
+"""
+
+from __future__ import annotations
+
+from biofilm_ib.cf import OPEN, time_axis
+from biofilm_ib.doc import Doc
+from biofilm_ib.errors import ConfigError, ConfigWarning, OutputError, SimulationUnstable
+from biofilm_ib.files import CONFIG_DIR, write_bytes_atomic
+from biofilm_ib.grid import BOX, CHANNEL, Grid, wrap
+from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.network import (
+    BodyPiece,
+    BuildContext,
+    NetworkParams,
+    distances,
+    fill_lattice,
+    lattice_nodes,
+)
+from biofilm_ib.observers import (
+    COMPLETE,
+    FAILED,
+    INTERRUPTED,
+    AnyOf,
+    AtTimes,
+    EverySteps,
+    EveryTime,
+    EveryWall,
+    Observer,
+    RunContext,
+    Schedule,
+)
+from biofilm_ib.protocols import (
+    OPTIONAL,
+    PROTOCOL_VERSION,
+    Body,
+    BreakageRule,
+    FluidProperties,
+    FluidSolver,
+    Integrator,
+    Kernel,
+    Shape,
+    SpringLaw,
+    member,
+)
+from biofilm_ib.simulation import Simulation, StepReport
+
+#: core modules a plugin may import besides this one: numerical and file utilities of the lowest
+#: layers and a result reader (docs/architecture.md), which keep their names across protocol
+#: versions
+LEAF_UTILITIES = (
+    "biofilm_ib.calibration",  # network constants: modulus_coefficient, per_link
+    "biofilm_ib.checkpoint",  # the checkpoint file (the checkpoint observer)
+    "biofilm_ib.metrics",  # connectivity, wall shear stress, detachment measures
+    "biofilm_ib.plots",  # the figure of a result (the figure observer)
+    "biofilm_ib.operators",  # MAC finite-difference operators (fluid solvers)
+    "biofilm_ib.spectral",  # transforms and projections along periodic axes (fluid solvers)
+)
+
+__all__ = [
+    "BOX", "CHANNEL", "COMPLETE", "CONFIG_DIR", "FAILED", "INTERRUPTED", "LEAF_UTILITIES",
+    "OPTIONAL", "PROTOCOL_VERSION",
+    "AnyOf", "AtTimes", "Body", "BodyPiece", "BreakageRule", "BuildContext", "ConfigError",
+    "ConfigWarning", "Doc", "EverySteps", "EveryTime", "EveryWall", "FluidProperties",
+    "FluidSolver", "Grid", "Integrator", "Kernel", "NetworkParams", "Observer", "OutputError",
+    "RunContext", "Schedule", "Shape", "Simulation", "SimulationUnstable", "SpringLaw",
+    "StepReport",
+    "OPEN", "distances", "fill_lattice", "hookimpl", "lattice_nodes", "member", "time_axis", "wrap",
+    "write_bytes_atomic",
+]
