@@ -90,6 +90,17 @@ def encode(tree: Any) -> tuple[Any, dict[str, np.ndarray]]:
     return walk(tree, ""), arrays
 
 
+def _moved(module: str) -> str:
+    """A module named in a checkpoint written before the one namespace (protocol 2: the
+    top-level packages ``framework`` and ``plugins``), under its name now."""
+    top, _, rest = module.partition(".")
+    if top == "framework":
+        return f"biofilm_ib.{rest}" if rest else "biofilm_ib"
+    if top == "plugins":
+        return f"biofilm_ib.plugins.{rest}" if rest else "biofilm_ib.plugins"
+    return module
+
+
 def decode(description: Any, arrays: dict[str, np.ndarray]) -> Any:
     """The tree ``encode`` described, rebuilt from its arrays."""
     if "array" in description:
@@ -102,7 +113,7 @@ def decode(description: Any, arrays: dict[str, np.ndarray]) -> Any:
         import importlib
 
         module, name = description["dataclass"].split(":")
-        cls = getattr(importlib.import_module(module), name)
+        cls = getattr(importlib.import_module(_moved(module)), name)
         if not dataclasses.is_dataclass(cls):  # a checkpoint only ever names dataclasses
             raise TypeError(f"{description['dataclass']} is not a dataclass")
         return cls(**{k: decode(v, arrays) for k, v in description["fields"].items()})

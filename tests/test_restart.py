@@ -157,3 +157,20 @@ def test_a_checkpoint_that_cannot_be_written_is_one_line_naming_the_last_one(tmp
     assert f"the last checkpoint is {path}" in message
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
+
+
+def test_a_checkpoint_written_before_the_one_namespace_still_decodes():
+    """Checkpoints name the dataclasses they hold by module; those written when the core was
+    the top-level package ``framework`` name ``framework.state``, which is biofilm_ib.state."""
+    import json
+
+    from biofilm_ib.state import decode, encode
+
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(["duration=0.002"]))
+    sim.advance()
+    description, arrays = encode(sim.state)
+    old = json.loads(json.dumps(description).replace('"biofilm_ib.', '"framework.'))
+    assert '"framework.state:' in json.dumps(old)
+    restored = decode(old, arrays)
+    assert restored.t == sim.state.t and restored.step == sim.state.step
+    np.testing.assert_array_equal(restored.positions, sim.state.positions)
