@@ -95,6 +95,21 @@ class LinkMechanics:
                 out[sel] = g.law.tension(length[sel], rest[sel])
         return out
 
+    def stiffness(self, links: np.ndarray, length: np.ndarray, tension: np.ndarray,
+                  table: LinkTable, elapsed: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(axial, geometric)`` stiffness of ``links`` at ``length`` with ``tension`` (N/m in
+        3D, N/m per metre of depth in 2D): ``dT/dl`` by a central difference of the laws'
+        tension at ``elapsed`` (so any law works; at ``elapsed = dt`` a dashpot's rate term
+        counts), and ``T / l``, which resists turning a link in tension (negative for a
+        compressed one)."""
+        delta = 1e-6 * self.network.d0
+        lower = np.maximum(length - delta, 0.0)  # one-sided at a vanishing length
+        plus = self.tensions(links, length + delta, table, elapsed)
+        minus = self.tensions(links, lower, table, elapsed)
+        axial = (plus - minus) / (length + delta - lower)
+        geometric = np.where(length > delta, tension / np.maximum(length, delta), 0.0)
+        return axial, geometric
+
     def energy(self, links: np.ndarray, length: np.ndarray, table: LinkTable) -> np.ndarray:
         """Stored elastic energy of ``links`` (J, or J/m in 2D)."""
         rest = table.rest[links]

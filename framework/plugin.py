@@ -22,10 +22,12 @@ What each family's constructor receives (its context) and must provide (its prot
 written for); the registry checks every implementation against its family when it registers.
 
 ``Simulation``: an integrator drives a step through its phases, and may call exactly these:
-``weights``, ``interpolate``, ``move``, ``evaluate_forces``, ``state_forces``, ``spread``,
-``fluid_step``, ``fluid_centred_step``, ``commit`` and ``lid``, and reads ``state`` (time,
-velocity, positions), ``grid`` and ``network``.  Observers read a ``Simulation`` (also its
-``spec``, ``last_step``, ``n_steps``, ``finished`` and ``failure``) and never change it.
+``weights``, ``interpolate``, ``move``, ``evaluate_forces``, ``link_stiffness``,
+``state_forces``, ``spread``, ``fluid_step``, ``fluid_centred_step``, ``fluid_response``,
+``commit`` and ``lid``, and reads ``state`` (time, velocity, positions), ``grid``, ``network``
+and ``solver`` (for its optional members, through ``member``).  Observers read a
+``Simulation`` (also its ``spec``, ``last_step``, ``n_steps``, ``finished`` and ``failure``)
+and never change it.
 """
 
 from __future__ import annotations

@@ -199,6 +199,11 @@ OPTIONAL: dict[str, dict[str, OptionalMember]] = {
                                        "grid-scale modes in dt: auto's stiffness bound: 1 for "
                                        "a backward-Euler viscous step, 0 for one that does not "
                                        "damp them (measured in studies/stability)"),
+        "project": OptionalMember(None, "project(field) -> field: the solver's discrete "
+                                  "projection onto divergence-free fields with no flux through "
+                                  "the walls; integrator=implicit projects the spread force "
+                                  "with it, so that the fluid's response to a force is a "
+                                  "symmetric operator; None: the solver cannot serve it"),
     },
     "spring": {
         "initial_memory": OptionalMember(None, "initial_memory(length, rest) -> {name: array}: "
@@ -217,7 +222,10 @@ OPTIONAL: dict[str, dict[str, OptionalMember]] = {
     "integrator": {
         "stiff_step_factor": OptionalMember(1.0, "its largest stable step on stiff links "
                                             "relative to euler's (measured in "
-                                            "studies/stability), used by dt: auto"),
+                                            "studies/stability), used by dt: auto; "
+                                            "math.inf for a scheme unconditionally stable "
+                                            "in the links, whose step dt: auto then takes "
+                                            "from the flow alone"),
     },
     "body": {
         "closed_curve": OptionalMember(False, "True for a body whose points lie in order along "

@@ -253,6 +253,22 @@ class Simulation:
         return ForceEvaluation(links=links, vec=vec, length=length, tension=tension,
                                points=points)
 
+    def link_stiffness(self, evaluation: ForceEvaluation, elapsed: float
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """``(axial, geometric)`` stiffness of the links of ``evaluation`` (N/m in 3D, N/m per
+        metre of depth in 2D): ``dT/dl`` by a central difference of the laws' tension at
+        ``elapsed`` (so any law works; at ``elapsed = dt`` a dashpot's rate term counts), and
+        ``T / l``, which resists turning a link in tension (negative for a compressed one)."""
+        return self.mechanics.stiffness(evaluation.links, evaluation.length,
+                                        evaluation.tension, self.state.links, elapsed)
+
+    def fluid_response(self, force: tuple[np.ndarray, ...], dt: float
+                       ) -> tuple[np.ndarray, ...]:
+        """The velocity (m/s) the force density ``force`` alone gives in one first-order step
+        from rest, walls at rest: the linear part of the fluid step (no advection, no lid), so
+        that ``fluid_step(u, f) = fluid_step(u, None) + fluid_response(f)``."""
+        return self.solver.step(self.grid.zero_velocity(), force, 0.0, dt)
+
     def state_forces(self) -> ForceEvaluation:
         """The elastic link forces of the current state (``elapsed = 0``), for diagnostics;
         computed once per state however many observers ask."""

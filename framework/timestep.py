@@ -28,6 +28,7 @@ ceiling speed changes there).  ``dt=VALUE`` overrides it.
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
@@ -91,22 +92,16 @@ class TimeStep:
 
 def link_stiffness(sim: Simulation) -> np.ndarray:
     """Stiffness of every intact link at the current positions (N/m in 3D, N/m per metre of
-    depth in 2D): the larger of ``dT/dl`` (by a difference of the law's tension, so any law
-    works) and, for a link in tension, the geometric stiffness ``T / l`` that resists turning
-    it (a compressed link's is negative: it does not stiffen the network)."""
+    depth in 2D): the larger of ``|dT/dl|`` and, for a link in tension, the geometric stiffness
+    ``T / l`` that resists turning it (a compressed link's is negative: it does not stiffen the
+    network); ``LinkMechanics.stiffness`` at the committed memory (``elapsed = 0``)."""
     table = sim.state.links
     links = np.flatnonzero(table.alive)
     points = sim.points(sim.state.positions)
     _, length = link_geometry(points, sim.network, sim.grid, links)
-    delta = 1e-6 * sim.network.d0
-    lower = np.maximum(length - delta, 0.0)  # one-sided at a vanishing length
-    plus = sim.mechanics.tensions(links, length + delta, table, 0.0)
-    minus = sim.mechanics.tensions(links, lower, table, 0.0)
-    axial = np.abs(plus - minus) / (length + delta - lower)
     tension = sim.mechanics.tensions(links, length, table, 0.0)
-    geometric = np.where(length > delta, np.maximum(tension, 0.0) / np.maximum(length, delta),
-                         0.0)
-    return np.maximum(axial, geometric)
+    axial, geometric = sim.mechanics.stiffness(links, length, tension, table, 0.0)
+    return np.maximum(np.abs(axial), np.maximum(geometric, 0.0))
 
 
 def stiffness_load(sim: Simulation) -> float:
@@ -146,11 +141,11 @@ def links_bound(sim: Simulation) -> float:
     that does not damp grid-scale modes; 0 if it does not say) and the integrator's
     ``stiff_step_factor`` (its largest stable step relative to ``euler``'s; 1 if it does not
     say), both measured in studies/stability."""
-    if sim.network is None:
+    factor = float(member(sim.integrator, "integrator", "stiff_step_factor"))
+    if sim.network is None or math.isinf(factor):  # no links, or no bound from them
         return math.inf
     fluid, grid = sim.spec.fluid, sim.grid
     drag = float(member(sim.solver, "solver", "viscous_drag"))
-    factor = float(member(sim.integrator, "integrator", "stiff_step_factor"))
     return factor * stiffness_bound(stiffness_load(sim), fluid.rho * fluid.nu, fluid.rho,
                                     grid.h, grid.dim, grid.lengths[-1], drag)
 
@@ -223,4 +218,10 @@ def choose(spec: RunSpec, sim: Simulation) -> TimeStep:
     if spec.dt is not None:
         _check_given(float(spec.dt), starts, pieces)
         return TimeStep((0.0,), (float(spec.dt),), ("given",), auto=False, bounds=("given",))
-    return _auto(starts, pieces)
+    chosen = _auto(starts, pieces)
+    if sim.network is not None and math.isinf(
+            float(member(sim.integrator, "integrator", "stiff_step_factor"))):
+        chosen = dataclasses.replace(chosen, reasons=tuple(
+            f"{why}; no stiffness bound: the integrator is unconditionally stable in the links"
+            for why in chosen.reasons))
+    return chosen

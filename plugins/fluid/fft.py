@@ -81,6 +81,13 @@ class FFTSolver:
         return {k: 1.0 / (1.0 - nu_dt * lam) for k, lam in self._eigenvalues.items()}
 
     # --- the steps ---------------------------------------------------------------------------
+    def project(self, field: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+        """The discrete projection of a MAC field onto divergence-free fields with no flux
+        through the walls (a copy): what the step applies after its viscous solve."""
+        out = [np.array(c, dtype=float) for c in field]
+        self.projection.project_inplace(out)
+        return tuple(out)
+
     def divergence(self, velocity: tuple[np.ndarray, ...]) -> np.ndarray:
         return divergence(self.grid, velocity)
 

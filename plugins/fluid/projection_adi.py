@@ -279,6 +279,13 @@ class ProjectionADISolver:
         """Discrete divergence at cell centres (1/s)."""
         return divergence(self.grid, velocity)
 
+    def project(self, field: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+        """The discrete projection of a MAC field onto divergence-free fields with no flux
+        through the walls (a copy): what the step applies after its viscous solve."""
+        out = [np.array(c, dtype=float) for c in field]
+        self.projection.project_inplace(out)
+        return tuple(out)
+
     def step(self, velocity: tuple[np.ndarray, ...], force: tuple[np.ndarray, ...] | None,
              lid_velocity: float, dt: float) -> tuple[np.ndarray, ...]:
         """Velocity at ``t + dt`` (m/s) from the velocity at ``t`` (m/s), the force density

@@ -1,0 +1,178 @@
+"""``implicit``: lagged-operator backward Euler for the links (Newren, Fogelson, Guy & Kirby,
+J. Comput. Phys. 222, 2007): stable for any link stiffness at the step the flow allows.
+
+Spreading ``S`` and interpolation ``J = S^T`` are built once, at ``X^n``; the link forces are
+linearised there, ``F(X^n + dX) ~ F^n - K dX``, with ``K`` positive semidefinite: per link the
+axial stiffness ``max(dT/dl, 0) n n^T`` (taken at ``elapsed = dt``, so a dashpot's rate term and
+a relaxing rest length are in it) and the transverse ``(T / l)(I - n n^T)`` for a stretched link
+only (never the negative stiffness of a compressed one).  Every force this integrator hands the
+fluid is projected first (``P``, the solver's ``project``), so that the fluid's response to a
+force from rest, ``R = P A^-1 P`` (``Simulation.fluid_response``: no advection, walls at rest),
+is symmetric positive semidefinite, as the stability proof needs; in a channel the solvers'
+``P A^-1`` alone is not (projection and viscous solve do not commute at the walls), and the
+gradient part of a force only ever feeds the pressure.  The fluid step is linear in the force,
+``u^{n+1} = u_F - R S K dX`` with ``u_F`` the first-order step driven by ``P S F^n``; with
+``dX = dt J u^{n+1}``::
+
+    (I + dt J R S K) dX = dt J u_F,
+
+an operator similar to ``I + dt M^1/2 K M^1/2`` (``M = J R S``): real eigenvalues >= 1.  It is
+solved for ``dX`` by GMRES (``scipy.sparse.linalg``), matrix-free (one spread, one fluid
+response, one interpolation per iteration), warm-started from the previous step's ``dX``.
+Then ``u^{n+1} = fluid_step(u^n, P S (F^n - K dX))``, the particles move with ``J u^{n+1}``
+and the step commits at the new positions (breakage, law memory) like every integrator.
+Fluid solves per step: three (the driven step, GMRES's first residual, the final step) plus one
+per Krylov iteration.
+
+Unpreconditioned, the iteration count grows with ``dt`` times the stiffness: a few tens at the
+paper's 1 Pa at the advective step, hundreds at 10 kPa (studies/implicit).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from biofilm_ib.plugin import (
+    ConfigError,
+    Doc,
+    Simulation,
+    SimulationUnstable,
+    StepReport,
+    hookimpl,
+    member,
+)
+
+NO_LINKS = np.zeros(0, dtype=np.int64)
+
+
+class Implicit:
+    """Lagged-operator backward Euler in the links (order 1), stable at any stiffness.
+
+    ``(I + dt J R S K) dX = dt J u_F`` by GMRES, matrix-free; see the module docstring.
+    """
+
+    order = 1
+    #: unconditionally stable in the links: dt: auto takes the step from the flow alone
+    stiff_step_factor = math.inf
+
+    def __init__(self,
+                 tolerance: Annotated[float, Doc("1", "relative residual of the Krylov solve "
+                                                      "of the particle displacement")] = 1e-8,
+                 max_iterations: Annotated[int, Doc("", "Krylov iterations (fluid solves) a "
+                                                        "step may take")] = 400):
+        if not 0.0 < tolerance < 1.0:
+            raise ConfigError(f"integrator.tolerance={tolerance}: allowed is 0 < tolerance < 1")
+        if max_iterations < 1:
+            raise ConfigError(f"integrator.max_iterations={max_iterations}: must be >= 1")
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        #: Krylov iterations of every step of this run (studies/implicit reads them)
+        self.iterations: list[int] = []
+
+    # --- the step ----------------------------------------------------------------------------
+    def step(self, sim: Simulation, dt: float) -> StepReport:
+        state = sim.state
+        if sim.network is None:
+            state.velocity = sim.fluid_step(state.velocity, None, dt)
+            return StepReport(dt=dt, particle_velocity=None, broken=NO_LINKS)
+        project = member(sim.solver, "solver", "project")
+        if project is None:
+            raise ConfigError(f"integrator=implicit: the solver {type(sim.solver).__name__} "
+                              f"has no project(field) (protocols.OPTIONAL), which the "
+                              f"implicit coupling needs; allowed solvers are those with one, "
+                              f"fft and projection_adi among the built-ins")
+        positions = state.positions
+        n, dim = positions.shape
+        weights = sim.weights(positions)
+
+        def force_density(force: np.ndarray) -> tuple[np.ndarray, ...]:
+            return project(weights.spread(force))
+
+        evaluation = sim.evaluate_forces(positions, dt)
+        force = np.array(evaluation.point_forces(sim.network)[:n])
+        stiffness = self.stiffness_matrix(sim, evaluation, dt)
+        lid = sim.lid(state.t + dt)
+        driven = sim.fluid_step(state.velocity, force_density(force), dt)
+        rhs = dt * weights.interpolate(driven, lid).ravel()
+
+        def apply(v: np.ndarray) -> np.ndarray:
+            response = sim.fluid_response(force_density((stiffness @ v).reshape(n, dim)), dt)
+            return v + dt * weights.interpolate(response, 0.0).ravel()
+
+        operator = spla.LinearOperator((n * dim, n * dim), matvec=apply, dtype=float)
+        guess = state.integrator.get("displacement")
+        if guess is None or guess.shape != rhs.shape:
+            guess = np.zeros_like(rhs)
+        count = [0]
+
+        def counted(_residual: float) -> None:
+            count[0] += 1
+
+        displacement, info = spla.gmres(operator, rhs, x0=guess, rtol=self.tolerance,
+                                        atol=0.0, restart=self.max_iterations, maxiter=1,
+                                        callback=counted, callback_type="pr_norm")
+        if info != 0 or not np.all(np.isfinite(displacement)):
+            scale = max(float(np.linalg.norm(rhs)), 1e-300)
+            residual = float(np.linalg.norm(apply(displacement) - rhs)) / scale
+            raise SimulationUnstable(
+                f"the implicit step at t = {state.t:.6g} s (dt = {dt:.3g} s) did not converge: "
+                f"{count[0]} Krylov iterations, relative residual {residual:.2g} > tolerance "
+                f"{self.tolerance:g}; try integrator.max_iterations={2 * self.max_iterations}"
+                f" or a smaller dt")
+        self.iterations.append(count[0])
+        state.integrator["displacement"] = displacement
+        linear_force = force - (stiffness @ displacement).reshape(n, dim)
+        state.velocity = sim.fluid_step(state.velocity, force_density(linear_force), dt)
+        velocity = weights.interpolate(state.velocity, lid)
+        moved = sim.move(positions, velocity, dt)
+        broken = sim.commit(moved, dt)
+        return StepReport(dt=dt, particle_velocity=velocity, broken=broken)
+
+    def fluid_solves(self) -> float:
+        """Mean fluid solves per step so far: the driven step, the final step and one per
+        Krylov iteration (GMRES applies the operator once more for a nonzero first guess)."""
+        if not self.iterations:
+            return 0.0
+        return 3.0 + float(np.mean(self.iterations))
+
+    # --- the linearised link forces ----------------------------------------------------------
+    @staticmethod
+    def stiffness_matrix(sim: Simulation, evaluation, elapsed: float) -> sp.csr_matrix:
+        """``K = -dF/dX`` of the movable particles (``n dim`` square, N/m per entry in 3D),
+        positive semidefinite: per link ``max(dT/dl, 0) n n^T + max(T / l, 0)(I - n n^T)``."""
+        net = sim.network
+        n, dim = net.n_particles, sim.grid.dim
+        axial, geometric = sim.link_stiffness(evaluation, elapsed)
+        axial, geometric = np.maximum(axial, 0.0), np.maximum(geometric, 0.0)
+        unit = evaluation.vec / np.maximum(evaluation.length, 1e-300)[:, None]
+        outer = unit[:, :, None] * unit[:, None, :]
+        block = (axial - geometric)[:, None, None] * outer \
+            + geometric[:, None, None] * np.eye(dim)
+        i = net.link_i[evaluation.links]
+        j = net.link_j[evaluation.links]
+        rows, cols, values = [], [], []
+        a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
+
+        def add(p: np.ndarray, q: np.ndarray, sign: float, mask: np.ndarray) -> None:
+            rows.append((p[mask, None, None] * dim + a).ravel())
+            cols.append((q[mask, None, None] * dim + b).ravel())
+            values.append((sign * block[mask]).ravel())
+
+        free_j = j < n
+        every = np.ones(i.size, dtype=bool)
+        add(i, i, 1.0, every)
+        add(j, j, 1.0, free_j)
+        add(i, j, -1.0, free_j)
+        add(j, i, -1.0, free_j)
+        return sp.csr_matrix((np.concatenate(values), (np.concatenate(rows),
+                                                       np.concatenate(cols))),
+                             shape=(n * dim, n * dim))
+
+@hookimpl
+def biofilm_ib_integrators():
+    return {"implicit": Implicit}

@@ -1,0 +1,157 @@
+"""The implicit integrator (plugins/integrators/implicit.py) against what its stability proof
+needs and against answers built without it.
+
+- The fluid's response to a projected force from rest, ``R = P A^-1 P``, is symmetric positive
+  semidefinite, walls included, for every solver that can serve it (Newren et al. 2007 need it;
+  spreading and interpolation are adjoint, tests/test_spreading.py).  Without the projection of
+  the force it is not, in a channel: the solvers' ``P A^-1`` does not commute at the walls.
+- One step from rest equals the dense direct solve of ``(I + dt M K) dX = dt M F``, with ``M``
+  assembled column by column from fluid responses and ``K`` the finite-difference Jacobian of the
+  link forces: the linearisation, the matrix-free operator, GMRES and the final fluid step agree
+  with an answer built from the public phases alone.
+- A stiff membrane at 1.5 times euler's stable step: euler blows up, implicit relaxes with
+  the fluid's kinetic plus the links' elastic energy never increasing (the box has no lid).
+- ``dt: auto`` drops the stiffness bound and says so; a Krylov solve that does not converge
+  stops the run with one line.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import biofilm_ib
+from biofilm_ib.errors import SimulationUnstable
+from biofilm_ib.grid import Grid
+from biofilm_ib.ib import SpreadingOperator
+from biofilm_ib.plugin import FluidProperties
+from biofilm_ib.registry import available, get
+
+GRIDS = {"2D channel": Grid.channel((1e-4, 5e-5), (32, 16)),
+         "2D box": Grid.box((1e-4, 1e-4), (16, 16)),
+         "3D channel": Grid.channel((1e-4, 5e-5, 5e-5), (16, 8, 8))}
+#: a small stiff membrane in a box (the relaxing ellipse at 32 x 32, ten times stiffer)
+MEMBRANE = ["scene=relaxing_ellipse", "scene.domain.Nx=32", "scene.domain.Nz=32", "spring.k=10"]
+
+
+def _mobility(grid: Grid, solver, positions: np.ndarray, dt: float, project: bool) -> np.ndarray:
+    weights = SpreadingOperator(grid, get("kernel", "peskin4")(), positions)
+    n = positions.size
+
+    def column(e: np.ndarray) -> np.ndarray:
+        force = weights.spread(e.reshape(positions.shape))
+        if project:
+            force = solver.project(force)
+        response = solver.step(grid.zero_velocity(), force, 0.0, dt)
+        return weights.interpolate(response, 0.0).ravel()
+
+    return np.column_stack([column(e) for e in np.eye(n)])
+
+
+@pytest.mark.parametrize("grid_name", GRIDS)
+@pytest.mark.parametrize("solver_name", available()["solver"])
+def test_the_fluid_response_to_a_projected_force_is_symmetric_semidefinite(grid_name,
+                                                                           solver_name):
+    grid = GRIDS[grid_name]
+    solver = get("solver", solver_name)(grid, FluidProperties(advection=False))
+    rng = np.random.default_rng(3)
+    positions = rng.uniform(0.0, 1.0, (12, grid.dim)) * np.array(grid.lengths)
+    positions[:4, -1] = rng.uniform(0.0, 2.0 * grid.h, 4)  # stencils folded at the floor
+    mobility = _mobility(grid, solver, positions, 1e-3, project=True)
+    scale = np.abs(mobility).max()
+    # round-off of transforms and line solves: ~1e-15 relative; 1e-12 leaves room, and the
+    # unprojected channel operator misses it by ten orders (below)
+    assert np.abs(mobility - mobility.T).max() <= 1e-12 * scale
+    assert np.linalg.eigvalsh(0.5 * (mobility + mobility.T))[0] >= -1e-12 * scale
+    if grid.kind == "channel":
+        plain = _mobility(grid, solver, positions, 1e-3, project=False)
+        assert np.abs(plain - plain.T).max() > 1e-3 * np.abs(plain).max()
+
+
+def _forces(sim, positions: np.ndarray, dt: float) -> np.ndarray:
+    n = sim.network.n_particles
+    return np.array(sim.evaluate_forces(positions, dt).point_forces(sim.network)[:n])
+
+
+def test_one_step_from_rest_is_the_direct_solve_of_the_linearised_system():
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(
+        MEMBRANE + ["integrator=implicit", "integrator.tolerance=1e-12", "dt=0.01",
+                    "duration=0.02"]))
+    x0 = sim.state.positions.copy()
+    n, dim = x0.shape
+    dt = 0.01
+    weights = sim.weights(x0)
+    project = sim.solver.project
+
+    def mobility(force: np.ndarray) -> np.ndarray:  # dt J R P S, one fluid response
+        response = sim.fluid_response(project(weights.spread(force.reshape(n, dim))), dt)
+        return dt * weights.interpolate(response, 0.0).ravel()
+
+    dense = np.column_stack([mobility(e) for e in np.eye(n * dim)])
+    force = _forces(sim, x0, dt).ravel()
+    eps = 1e-7 * sim.network.d0  # central differences: error ~ eps^2 of a smooth force
+    jacobian = np.column_stack([
+        (_forces(sim, (x0.ravel() + eps * e).reshape(n, dim), dt).ravel()
+         - _forces(sim, (x0.ravel() - eps * e).reshape(n, dim), dt).ravel()) / (2 * eps)
+        for e in np.eye(n * dim)])
+    expected = np.linalg.solve(np.eye(n * dim) - dense @ jacobian, dense @ force)
+    sim.advance()
+    moved = (sim.state.positions - x0).ravel()
+    # the zero-rest-length membrane is under tension everywhere: its K is the exact Jacobian;
+    # what is left is GMRES's 1e-12 and the difference quotients' ~1e-9
+    np.testing.assert_allclose(moved, expected, rtol=0, atol=1e-7 * np.abs(expected).max())
+
+
+def _energy(sim) -> float:
+    """The fluid's kinetic energy plus the links' elastic energy (J per metre of depth)."""
+    grid, rho = sim.grid, sim.spec.fluid.rho
+    kinetic = 0.5 * rho * grid.cell_volume * sum(float(np.sum(u * u))
+                                                 for u in sim.state.velocity)
+    evaluation = sim.evaluate_forces(sim.state.positions, 0.0)
+    elastic = float(np.sum(sim.mechanics.energy(evaluation.links, evaluation.length,
+                                                sim.state.links)))
+    return kinetic + elastic
+
+
+def test_a_stiff_membrane_relaxes_beyond_eulers_stable_step_with_energy_never_rising():
+    bound = biofilm_ib.make_simulation(biofilm_ib.compose(MEMBRANE + ["duration=0.5"]))
+    dt = 3 * bound.time_step.at(0.0)  # 1.5 x euler's stable step (dt: auto takes half)
+    euler = biofilm_ib.make_simulation(biofilm_ib.compose(
+        MEMBRANE + [f"dt={dt}", "duration=0.5"]))
+    with pytest.raises(SimulationUnstable):
+        for _ in range(50):
+            euler.advance()
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(
+        MEMBRANE + ["integrator=implicit", f"dt={dt}", "duration=0.5"]))
+    energy = [_energy(sim)]
+    for _ in range(40):
+        sim.advance()
+        energy.append(_energy(sim))
+    energy = np.array(energy)
+    # backward Euler dissipates: no rise beyond round-off of the energy sums
+    assert np.all(np.diff(energy) <= 1e-10 * energy[0]), np.diff(energy).max() / energy[0]
+    assert energy[-1] < 0.9 * energy[0]
+
+
+def test_dt_auto_takes_the_flows_step_and_says_why():
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(
+        ["scene=conceptual", "spring.G=1000", "integrator=implicit"]))
+    line = sim.time_step.describe()
+    assert "no stiffness bound: the integrator is unconditionally stable in the links" in line
+    assert sim.time_step.bounds == ("advection",)
+    euler = biofilm_ib.make_simulation(biofilm_ib.compose(["scene=conceptual", "spring.G=1000"]))
+    assert euler.time_step.bounds == ("stiffness",)
+    assert sim.time_step.at(0.0) > 100 * euler.time_step.at(0.0)
+
+
+def test_a_krylov_solve_that_does_not_converge_stops_the_run_in_one_line():
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(
+        MEMBRANE + ["integrator=implicit", "integrator.max_iterations=2",
+                    "integrator.tolerance=1e-12", "dt=0.05", "duration=0.5"]))
+    with pytest.raises(SimulationUnstable) as caught:
+        sim.advance()
+    message = str(caught.value)
+    assert "\n" not in message
+    for part in ("did not converge", "2 Krylov iterations", "relative residual",
+                 "integrator.max_iterations=4", "smaller dt"):
+        assert part in message
