@@ -51,18 +51,25 @@ def _cf_problems(path: Path) -> list[str]:
     return problems
 
 
-def _checker_errors(path: Path) -> list[str]:
-    """The errors (high-priority failures) of the cf:1.11 suite, and any check that failed to
-    run on the file."""
-    report = path.with_suffix(".cf.json")
-    done = subprocess.run([BIN / "compliance-checker", "--test=cf:1.11", "--format=json",
-                           "-o", report, path], capture_output=True, text=True, timeout=300)
-    result = json.loads(report.read_text())["cf:1.11"]
-    errors = [f"{item['name']}: {msg}" for item in result["high_priorities"]
-              for msg in item["msgs"]]
-    if "exceptions occurred" in done.stdout + done.stderr:
-        errors.append(done.stdout + done.stderr)
-    return errors
+def _checker_errors(*paths: Path) -> dict[Path, list[str]]:
+    """Per file, the errors (high-priority failures) of the cf:1.11 suite and any check that
+    failed to run on it; the checker runs on all the files at once, one process each."""
+    running = {}
+    for path in paths:
+        report = path.with_suffix(".cf.json")
+        running[path] = (report, subprocess.Popen(
+            [BIN / "compliance-checker", "--test=cf:1.11", "--format=json", "-o", report, path],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
+    found = {}
+    for path, (report, process) in running.items():
+        output = process.communicate(timeout=300)[0]
+        result = json.loads(report.read_text())["cf:1.11"]
+        errors = [f"{item['name']}: {msg}" for item in result["high_priorities"]
+                  for msg in item["msgs"]]
+        if "exceptions occurred" in output:
+            errors.append(output)
+        found[path] = errors
+    return found
 
 
 @pytest.fixture(scope="module")
@@ -82,20 +89,27 @@ def written(tmp_path_factory):
     return folder
 
 
+@pytest.fixture(scope="module")
+def checked(written):
+    """The checker's errors on every file of ``written``."""
+    return _checker_errors(*[written / scene / "result.nc" for scene in SCENES],
+                           written / "sweep.nc")
+
+
 def test_every_scene_is_checked():
     assert {"conceptual", "streamer", "mushroom", "floc_shear", "couette"} <= set(SCENES)
 
 
 @pytest.mark.parametrize("scene", SCENES)
-def test_the_result_of_every_scene_is_cf_clean(written, scene):
+def test_the_result_of_every_scene_is_cf_clean(written, checked, scene):
     path = written / scene / "result.nc"
     assert _cf_problems(path) == []
-    assert _checker_errors(path) == []
+    assert checked[path] == []
 
 
-def test_a_collected_sweep_is_cf_clean(written):
+def test_a_collected_sweep_is_cf_clean(written, checked):
     assert _cf_problems(written / "sweep.nc") == []
-    assert _checker_errors(written / "sweep.nc") == []
+    assert checked[written / "sweep.nc"] == []
 
 
 def test_the_rules_can_fail(written, tmp_path):
@@ -111,7 +125,7 @@ def test_the_rules_can_fail(written, tmp_path):
     assert sorted(_cf_problems(tmp_path / "old.nc")) == [
         "axis: a coordinate variable of <class 'str'>", "snapshot_time: a time axis in 's'",
         "time: a time axis in 's'"]
-    errors = "\n".join(_checker_errors(tmp_path / "old.nc"))
+    errors = "\n".join(_checker_errors(tmp_path / "old.nc")[tmp_path / "old.nc"])
     assert "Coordinate variable 'time' should have standard_name='time'" in errors
     assert "check_coordinate_variables_strict_monotonicity" in errors
 
