@@ -276,7 +276,7 @@ def _dt_used(data: xr.Dataset, n_runs: int) -> dict[str, tuple]:
     return {"dt_used": ("run", used, {"units": "s", "long_name": "the time step the run took "
                                                                  "(its smallest, if several)"}),
             "dt_bound": ("run", bound, {"long_name": "what chose dt_used: given, or the "
-                                                     "stiffness, advection or resolution "
+                                                     "stiffness, dashpot, advection or resolution "
                                                      "bound of dt: auto"})}
 
 

@@ -15,7 +15,7 @@ class SimulationUnstable(RuntimeError):
 
     #: the step (s) to retry with, when the guard could tell one
     suggested_dt: float | None = None
-    #: the guard's diagnosis: ``stiff``, ``cfl`` or ``domain``
+    #: the guard's diagnosis: ``stiff``, ``dashpot``, ``cfl`` or ``domain``
     cause: str | None = None
     #: the checkpoint the run's last good state was written to, if any (``checkpoint``)
     kept_checkpoint: str | None = None

@@ -136,32 +136,38 @@ class Guard:
         bound = math.inf
         if cause == "stiff":
             bound = timestep.links_bound(sim)
+        elif cause == "dashpot":
+            bound = timestep.links_bounds(sim)["dashpot"]
         elif cause == "cfl" and speed:
             bound = timestep.advective_bound(speed, grid.h, fluid.nu, fluid.advection)
         return min(timestep.SAFETY * bound, 0.5 * dt)
 
-    def _links_to_blame(self, speed: float | None) -> bool:
-        """Whether links, not the imposed flow, drive a blow-up: the stiffness check saw it
-        coming, the step exceeds the links' stiffness bound, or the flow runs at over
-        ``RUNAWAY`` times the ceiling's fastest speed (nothing imposed moves that fast)."""
+    def _links_to_blame(self, speed: float | None) -> str | None:
+        """Whether links, not the imposed flow, drive a blow-up (the stiffness check saw it
+        coming, the step exceeds a links' bound, or the flow runs at over ``RUNAWAY`` times the
+        ceiling's fastest speed: nothing imposed moves that fast), and which part of them:
+        ``dashpot`` when the step exceeds the dashpots' bound and that is the smaller,
+        ``stiff`` otherwise; None when the links are not to blame."""
         sim = self.sim
         if sim.network is None:
-            return False
-        if self.reversals > 0:
-            return True
+            return None
+        bounds = timestep.links_bounds(sim)
         lid = sim.spec.lid.max_speed
         runaway = speed is not None and lid > 0 and speed > RUNAWAY * lid
-        return sim.dt > timestep.links_bound(sim) or runaway
+        if not (self.reversals > 0 or sim.dt > min(bounds.values()) or runaway):
+            return None
+        dashpot = sim.dt > bounds["dashpot"] and bounds["dashpot"] < bounds["stiffness"]
+        return "dashpot" if dashpot else "stiff"
 
     def fail(self, what: str, cause: str | None = None, speed: float | None = None) -> None:
         """Stop the run: ``SimulationUnstable`` naming what happened, its likely cause and the
         step to retry with."""
         sim = self.sim
-        if cause is None:
-            cause = "stiff" if self._links_to_blame(speed) else "cfl"
-        elif cause == "cfl" and self._links_to_blame(speed):
-            cause = "stiff"
+        if cause in (None, "cfl", "stiff"):
+            cause = self._links_to_blame(speed) or cause or "cfl"
         why = {"stiff": "links too stiff for this dt",
+               "dashpot": "the links' dashpots (the network's viscosity, coupled explicitly) "
+                          "too strong for this dt; integrator=implicit takes them at any dt",
                "cfl": "the flow or the particles move too far in one step (CFL)",
                "domain": "particles pushed through a wall in one step"}[cause]
         suggested = self.suggested_dt(cause, speed)

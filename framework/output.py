@@ -65,8 +65,8 @@ def time_step_table(sim: Simulation) -> xr.Dataset:
                             {"units": "s", "long_name": "time from which time_step applies"}),
         "time_step_bound": ("dt_piece", np.asarray(ts.bounds, dtype=object),
                             {"long_name": "what chose the time step: given (dt=VALUE), or with "
-                                          "dt: auto the stiffness, advection or resolution "
-                                          "bound"}),
+                                          "dt: auto the stiffness, dashpot, advection or "
+                                          "resolution bound"}),
     })
 
 

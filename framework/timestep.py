@@ -14,6 +14,12 @@ links, the fluid's viscosity and density and the grid; explicit advection adds t
   (``kappa dt**2 / (rho h**2)`` bounded).  ``C_DRAG`` and ``C_MASS`` (``CONSTANTS``, per
   dimension) are fitted to the largest stable steps measured over stiffness, grid, viscosity
   and density in ``studies/stability``;
+- the **dashpot bound** of laws with a rate term (``jeffreys`` with a ``viscosity``), coupled
+  explicitly: the dashpot of the largest *damping load* ``c`` (``damping_load``) on the same
+  particle, ``m (v' - v) = -dt (gamma v' + c v)``, is stable for ``dt <= 2 m / (c - gamma)``
+  and at any step while ``c <= gamma`` (measured on the conceptual scene at 2 and 10 mPa s:
+  stable at 2e-5 and 3e-6 s, unstable at 3e-5 and 5e-6 s, against bounds of 2.25e-5 and
+  3.6e-6 s; tests/test_implicit.py);
 - the **advective bound** per piece of the lid schedule: the lid crosses at most one cell per
   step (``U dt / h <= 1``) and, with explicit centred advection over implicit viscosity, the
   von Neumann bound ``dt <= 2 nu / U**2``; ``U`` is the fastest ceiling speed up to the next
@@ -21,8 +27,9 @@ links, the fluid's viscosity and density and the grid; explicit advection adds t
   switch already sees the next speed);
 - the **resolution bound** ``duration / MIN_STEPS``;
 
-the first two times ``SAFETY``.  It is recomputed for every piece of the lid schedule (the
-ceiling speed changes there).  ``dt=VALUE`` overrides it.
+the first three times ``SAFETY``.  An integrator unconditionally stable in the links
+(``stiff_step_factor = math.inf``: ``implicit``) has neither links' bound.  It is recomputed for
+every piece of the lid schedule (the ceiling speed changes there).  ``dt=VALUE`` overrides it.
 """
 
 from __future__ import annotations
@@ -50,6 +57,8 @@ SAFETY = 0.5
 #: (studies/stability/fit.json: 2D with the logarithmic drag over 42 cases, rms log error 0.11,
 #: at worst 1.23 times too large; 3D over 4 cases on one grid, rms 0.015)
 CONSTANTS = {2: (42.6, 16.7), 3: (44.0, 38.0)}
+#: the short elapsed times (s) at which damping_load reads a law's rate term
+DAMPING_PROBE = 1e-6
 #: a run takes at least this many steps
 MIN_STEPS = 100
 #: a time within this fraction of a step of a piece's start belongs to that piece
@@ -66,7 +75,8 @@ class TimeStep:
     values: tuple[float, ...]
     reasons: tuple[str, ...]
     auto: bool
-    #: the bound that set each piece: ``stiffness``, ``advection``, ``resolution`` or ``given``
+    #: the bound that set each piece: ``stiffness``, ``dashpot``, ``advection``, ``resolution``
+    #: or ``given``
     bounds: tuple[str, ...]
 
     def at(self, t: float) -> float:
@@ -129,25 +139,75 @@ def stiffness_bound(load: float, mu: float, rho: float, h: float, dim: int, heig
     ln(L / h)`` up to the constant (Stokes' paradox); in 3D ``~ mu h``."""
     if load <= 0:
         return math.inf
-    c_drag, c_mass = CONSTANTS[dim]
-    gamma = drag * c_drag * mu * (h if dim == 3 else 1.0 / math.log(height / h))
-    mass = c_mass * rho * h ** dim
+    gamma = fluid_drag(mu, h, dim, height, drag)
+    mass = CONSTANTS[dim][1] * rho * h ** dim
     return (gamma + math.sqrt(gamma * gamma + 4.0 * mass * load)) / load
 
 
-def links_bound(sim: Simulation) -> float:
-    """The stiffness bound (s) of ``sim``'s links at their current state, for its solver and
-    integrator: the solver's ``viscous_drag`` (1 for a backward-Euler viscous step, 0 for one
-    that does not damp grid-scale modes; 0 if it does not say) and the integrator's
-    ``stiff_step_factor`` (its largest stable step relative to ``euler``'s; 1 if it does not
-    say), both measured in studies/stability."""
+def damping_load(sim: Simulation) -> float:
+    """The largest sum over one particle's links of their dashpot coefficient ``dT/d(dl/dt)``
+    (N s/m in 3D, Pa s in 2D), 0 for laws without a rate term.  Read off any law with memory by
+    the difference of its stiffness at two short elapsed times: a rate term ``c (l - l_0) / e``
+    adds ``c / e`` to ``dT/dl``, the elastic part hardly changes between them."""
+    net = sim.network
+    if net is None or not sim.mechanics.stateful or not sim.state.links.alive.any():
+        return 0.0
+    table = sim.state.links
+    links = np.flatnonzero(table.alive)
+    points = sim.points(sim.state.positions)
+    _, length = link_geometry(points, net, sim.grid, links)
+    tension = sim.mechanics.tensions(links, length, table, 0.0)
+    short, longer = DAMPING_PROBE, 2.0 * DAMPING_PROBE
+    fast, _ = sim.mechanics.stiffness(links, length, tension, table, short)
+    slow, _ = sim.mechanics.stiffness(links, length, tension, table, longer)
+    damping = np.maximum((fast - slow) * short * longer / (longer - short), 0.0)
+    n = net.n_particles
+    load = np.zeros(n)
+    for ends in (net.link_i[links], net.link_j[links]):
+        moving = ends < n
+        load += np.bincount(ends[moving], weights=damping[moving], minlength=n)
+    return float(load.max())
+
+
+def fluid_drag(mu: float, h: float, dim: int, height: float, drag: float = 1.0) -> float:
+    """The drag ``gamma`` of one particle on the grid (N s/m in 3D, Pa s in 2D) in the links'
+    bounds: ``C_DRAG mu h`` in 3D, ``C_DRAG mu / ln(H / h)`` in 2D (Stokes' paradox)."""
+    return drag * CONSTANTS[dim][0] * mu * (h if dim == 3 else 1.0 / math.log(height / h))
+
+
+def dashpot_bound(load: float, mu: float, rho: float, h: float, dim: int, height: float,
+                  drag: float = 1.0) -> float:
+    """The largest stable step (s) of explicit dashpots of damping load ``load`` on particles
+    of the links' effective mass ``C_MASS rho h**dim`` and fluid drag ``gamma`` (implicit):
+    ``m (v' - v) = -dt (gamma v' + c v)`` is stable for ``dt (c - gamma) <= 2 m``, so no bound
+    while the fluid's drag exceeds the dashpots', ``2 m / (c - gamma)`` beyond."""
+    gamma = fluid_drag(mu, h, dim, height, drag)
+    if load <= gamma:
+        return math.inf
+    return 2.0 * CONSTANTS[dim][1] * rho * h ** dim / (load - gamma)
+
+
+def links_bounds(sim: Simulation) -> dict[str, float]:
+    """The links' bounds (s) on the step of ``sim``'s integrator: ``stiffness`` (the springs)
+    and ``dashpot`` (rate terms of the laws, explicit in euler and midpoint), each inf where it
+    does not apply; both inf for an integrator unconditionally stable in the links."""
     factor = float(member(sim.integrator, "integrator", "stiff_step_factor"))
     if sim.network is None or math.isinf(factor):  # no links, or no bound from them
-        return math.inf
+        return {"stiffness": math.inf, "dashpot": math.inf}
     fluid, grid = sim.spec.fluid, sim.grid
     drag = float(member(sim.solver, "solver", "viscous_drag"))
-    return factor * stiffness_bound(stiffness_load(sim), fluid.rho * fluid.nu, fluid.rho,
-                                    grid.h, grid.dim, grid.lengths[-1], drag)
+    args = (fluid.rho * fluid.nu, fluid.rho, grid.h, grid.dim, grid.lengths[-1], drag)
+    return {"stiffness": factor * stiffness_bound(stiffness_load(sim), *args),
+            "dashpot": factor * dashpot_bound(damping_load(sim), *args)}
+
+
+def links_bound(sim: Simulation) -> float:
+    """The links' bound (s) of ``sim`` at their current state, the smaller of ``links_bounds``:
+    it uses the solver's ``viscous_drag`` (1 for a backward-Euler viscous step, 0 for one that
+    does not damp grid-scale modes; 0 if it does not say) and the integrator's
+    ``stiff_step_factor`` (its largest stable step relative to ``euler``'s; 1 if it does not
+    say), both measured in studies/stability."""
+    return min(links_bounds(sim).values())
 
 
 def advective_bound(speed: float, h: float, nu: float, advection: bool) -> float:
@@ -165,7 +225,7 @@ def _bounds(spec: RunSpec, sim: Simulation) -> tuple[list[float], list[dict[str,
     """The start of every piece of the lid schedule and the bounds (s) on that piece, before
     ``SAFETY``: ``stiffness``, ``advection`` and ``resolution``."""
     grid, fluid = spec.grid, spec.fluid
-    shared = {"stiffness": links_bound(sim), "resolution": spec.duration / MIN_STEPS}
+    shared = {**links_bounds(sim), "resolution": spec.duration / MIN_STEPS}
     starts = [0.0, *(t for t in spec.lid.times if 0.0 < t < spec.duration)]
     pieces = []
     for i in range(len(starts)):
@@ -201,6 +261,7 @@ def _check_given(dt: float, starts: list[float], pieces: list[dict[str, float]])
     (the links' or the flow's), by how much, and what ``dt: auto`` would take."""
     auto = _auto(starts, pieces)
     for name, why in (("stiffness", "the links' stiffness bound"),
+                      ("dashpot", "the links' dashpot bound"),
                       ("advection", "the flow's advective bound")):
         bound = min(piece[name] for piece in pieces)
         if dt > bound:

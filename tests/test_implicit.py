@@ -155,3 +155,43 @@ def test_a_krylov_solve_that_does_not_converge_stops_the_run_in_one_line():
     for part in ("did not converge", "2 Krylov iterations", "relative residual",
                  "integrator.max_iterations=4", "smaller dt"):
         assert part in message
+
+
+# --- dashpots --------------------------------------------------------------------------------
+DASHPOT = ["scene=conceptual", "spring=jeffreys", "spring.viscosity=0.002",
+           "~observers.figure", "~observers.snapshots"]
+
+
+def test_dt_auto_bounds_explicit_dashpots_where_they_go_unstable():
+    """A jeffreys network of twice the water's viscosity: measured on this scene, euler is
+    stable at 2e-5 s and unstable at 3e-5 s; the dashpot bound 2 m / (c - gamma) (the links'
+    mass and drag constants of the stiffness bound, no refit) is 2.25e-5 s.  Held here: stable
+    at 0.8 x the bound, unstable at 1.5 x, and dt: auto takes half of it."""
+    from biofilm_ib import timestep
+
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(DASHPOT))
+    bound = timestep.links_bounds(sim)["dashpot"]
+    assert sim.time_step.bounds == ("dashpot",)
+    assert sim.time_step.at(0.0) == pytest.approx(0.5 * bound)
+    assert 1.5e-5 < bound < 3e-5
+    stable = biofilm_ib.make_simulation(biofilm_ib.compose(
+        DASHPOT + [f"dt={0.8 * bound}", f"duration={250 * 0.8 * bound}"]))
+    stable.run()
+    unstable = biofilm_ib.make_simulation(biofilm_ib.compose(
+        DASHPOT + [f"dt={1.5 * bound}", f"duration={250 * 1.5 * bound}"]))
+    with pytest.raises(SimulationUnstable) as caught:
+        unstable.run()
+    assert caught.value.cause == "dashpot"
+    assert "the links' dashpots" in str(caught.value)
+    assert caught.value.suggested_dt == pytest.approx(0.5 * bound)
+
+
+def test_implicit_takes_a_network_viscosity_a_thousand_times_the_waters_at_the_flows_step():
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(
+        ["scene=conceptual", "spring=jeffreys", "spring.viscosity=1.0", "integrator=implicit",
+         "integrator.max_iterations=1000", "~observers.figure", "~observers.snapshots"]))
+    assert sim.time_step.bounds == ("advection",)
+    for _ in range(4):
+        sim.advance()
+    assert np.all(np.isfinite(sim.state.positions))
+    assert float(np.abs(sim.last_step.particle_velocity).max()) < 2 * sim.spec.lid.max_speed

@@ -25,8 +25,10 @@ a weighted average of the three (the weights sum to one) that is exact for const
 integrator is first order in that term.  At ``elapsed = 0`` (diagnostics of a committed state)
 the tension is the elastic ``kappa (l - r_0)``.
 
-The dashpot couples to the fluid explicitly; a network viscosity far above the water's makes the
-coupling unstable whatever ``dt`` is (the relative velocity it resists reverses every step).
+With ``euler`` and ``midpoint`` the dashpot couples to the fluid explicitly: once its damping
+exceeds the fluid's drag on a particle (a network viscosity of about the water's), the step must
+stay below ``dt: auto``'s dashpot bound (``biofilm_ib.timestep``: 2.25e-5 s at 2 mPa s on the
+conceptual scene); ``integrator=implicit`` takes it in its linearisation, at any step.
 """
 
 from __future__ import annotations
