@@ -120,13 +120,16 @@ def stiffness_load(sim: Simulation) -> float:
     net = sim.network
     if net is None or not sim.state.links.alive.any():
         return 0.0
-    links = np.flatnonzero(sim.state.links.alive)
-    k = link_stiffness(sim)
+    return _largest_load(net, np.flatnonzero(sim.state.links.alive), link_stiffness(sim))
+
+
+def _largest_load(net, links: np.ndarray, per_link: np.ndarray) -> float:
+    """The largest sum of ``per_link`` over the links of one movable particle."""
     n = net.n_particles
     load = np.zeros(n)
     for ends in (net.link_i[links], net.link_j[links]):
         moving = ends < n
-        load += np.bincount(ends[moving], weights=k[moving], minlength=n)
+        load += np.bincount(ends[moving], weights=per_link[moving], minlength=n)
     return float(load.max())
 
 
@@ -161,12 +164,7 @@ def damping_load(sim: Simulation) -> float:
     fast, _ = sim.mechanics.stiffness(links, length, tension, table, short)
     slow, _ = sim.mechanics.stiffness(links, length, tension, table, longer)
     damping = np.maximum((fast - slow) * short * longer / (longer - short), 0.0)
-    n = net.n_particles
-    load = np.zeros(n)
-    for ends in (net.link_i[links], net.link_j[links]):
-        moving = ends < n
-        load += np.bincount(ends[moving], weights=damping[moving], minlength=n)
-    return float(load.max())
+    return _largest_load(net, links, damping)
 
 
 def fluid_drag(mu: float, h: float, dim: int, height: float, drag: float = 1.0) -> float:
