@@ -195,3 +195,31 @@ def test_implicit_takes_a_network_viscosity_a_thousand_times_the_waters_at_the_f
         sim.advance()
     assert np.all(np.isfinite(sim.state.positions))
     assert float(np.abs(sim.last_step.particle_velocity).max()) < 2 * sim.spec.lid.max_speed
+
+
+def test_a_rigidly_rotating_body_keeps_its_distances_through_a_step():
+    """A straight step ``X + dt U`` of a rotating body stretches it by ``(omega dt)^2 / 2``; the
+    implicit integrator takes each body's rigid rotation along its arc (``rotated``), so a rigid
+    rotation plus a translation keeps every distance to round-off, in 2D and 3D."""
+    from biofilm_ib.plugins.integrators.implicit import rotated
+
+    rng = np.random.default_rng(5)
+    for dim in (2, 3):
+        x = rng.uniform(0.0, 1.0, (40, dim))
+        body = np.repeat([0, 1], 20)
+        omega = np.array([2.0]) if dim == 2 else np.array([0.5, -1.0, 2.0])
+        centre = x[:20].mean(axis=0)
+        r = x - centre
+        spin = (np.stack([-r[:, 1], r[:, 0]], axis=1) * omega[0] if dim == 2
+                else np.cross(omega, r))
+        velocity = spin + np.array([0.3] * dim)
+        velocity[20:] = 0.1  # the second body only translates
+        dt = 0.05
+        moved = rotated(x, x + dt * velocity, body, velocity, dt)
+        before = np.linalg.norm(x[:20, None] - x[None, :20], axis=-1)
+        after = np.linalg.norm(moved[:20, None] - moved[None, :20], axis=-1)
+        np.testing.assert_allclose(after, before, rtol=0, atol=1e-12)
+        straight = x + dt * velocity
+        stretched = np.linalg.norm(straight[:20, None] - straight[None, :20], axis=-1)
+        assert np.abs(stretched - before).max() > 1e-3  # what the correction removes
+        np.testing.assert_allclose(moved[20:], x[20:] + dt * 0.1, rtol=0, atol=1e-15)

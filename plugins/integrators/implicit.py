@@ -20,7 +20,9 @@ an operator similar to ``I + dt M^1/2 K M^1/2`` (``M = J R S``): real eigenvalue
 solved for ``dX`` by GMRES (``scipy.sparse.linalg``), matrix-free (one spread, one fluid
 response, one interpolation per iteration), warm-started from the previous step's ``dX``.
 Then ``u^{n+1} = fluid_step(u^n, P S (F^n - K dX))``, the particles move with ``J u^{n+1}``
-and the step commits at the new positions (breakage, law memory) like every integrator.
+(each body's rigid rotation along its arc, ``rotated``: a straight step would stretch a
+rotating stiff body every step and brake it) and the step commits at the new positions
+(breakage, law memory) like every integrator.
 Fluid solves per step: three (the driven step, GMRES's first residual, the final step) plus one
 per Krylov iteration.
 
@@ -64,13 +66,16 @@ class Implicit:
                  tolerance: Annotated[float, Doc("1", "relative residual of the Krylov solve "
                                                       "of the particle displacement")] = 1e-8,
                  max_iterations: Annotated[int, Doc("", "Krylov iterations (fluid solves) a "
-                                                        "step may take")] = 400):
+                                                        "step may take")] = 400,
+                 rotations: Annotated[bool, Doc("", "move each body's rigid rotation along its "
+                                                    "arc, not its tangent")] = True):
         if not 0.0 < tolerance < 1.0:
             raise ConfigError(f"integrator.tolerance={tolerance}: allowed is 0 < tolerance < 1")
         if max_iterations < 1:
             raise ConfigError(f"integrator.max_iterations={max_iterations}: must be >= 1")
         self.tolerance = tolerance
         self.max_iterations = max_iterations
+        self.rotations = rotations
         #: Krylov iterations of every step of this run (studies/implicit reads them)
         self.iterations: list[int] = []
 
@@ -130,6 +135,8 @@ class Implicit:
         state.velocity = sim.fluid_step(state.velocity, force_density(linear_force), dt)
         velocity = weights.interpolate(state.velocity, lid)
         moved = sim.move(positions, velocity, dt)
+        if self.rotations:
+            moved = rotated(positions, moved, sim.network.body, velocity, dt)
         broken = sim.commit(moved, dt)
         return StepReport(dt=dt, particle_velocity=velocity, broken=broken)
 
@@ -172,6 +179,46 @@ class Implicit:
         return sp.csr_matrix((np.concatenate(values), (np.concatenate(rows),
                                                        np.concatenate(cols))),
                              shape=(n * dim, n * dim))
+
+def rotated(positions: np.ndarray, moved: np.ndarray, body: np.ndarray, velocity: np.ndarray,
+            dt: float) -> np.ndarray:
+    """``moved`` with each body's rigid rotation taken along its arc.
+
+    A straight step ``X + dt U`` of a rotating body stretches it radially by ``(omega dt)^2 / 2``
+    every step; a stiff body then pays that strain in dissipation, ``G dt / mu`` times
+    ``(omega dt)^2`` of its viscous work, and spins too slowly.  Per body, the least-squares
+    rigid rotation rate of ``U`` about the centroid is taken by the exact rotation instead; the
+    translation and the deformation stay as they were.  Distances within a rigidly rotating
+    body are then kept exactly.
+    """
+    out = moved.copy()
+    dim = positions.shape[1]
+    for b in np.unique(body):
+        members = body == b
+        if members.sum() < 3:
+            continue
+        x = positions[members]
+        r = x - x.mean(axis=0)
+        u = velocity[members] - velocity[members].mean(axis=0)
+        if dim == 2:
+            omega = float(np.sum(r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]) / np.sum(r * r))
+            angle = omega * dt
+            rotation = np.array([[np.cos(angle), -np.sin(angle)],
+                                 [np.sin(angle), np.cos(angle)]])
+            linear = omega * np.stack([-r[:, 1], r[:, 0]], axis=1)
+        else:
+            inertia = np.sum(r * r) * np.eye(3) - r.T @ r
+            omega = np.linalg.solve(inertia, np.cross(r, u).sum(axis=0))
+            angle = float(np.linalg.norm(omega)) * dt
+            axis = omega / max(float(np.linalg.norm(omega)), 1e-300)
+            cross = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]],
+                              [-axis[1], axis[0], 0]])
+            rotation = np.eye(3) + np.sin(angle) * cross + (1 - np.cos(angle)) * cross @ cross
+            linear = np.cross(omega, r)
+        # the straight step's rotation part, dt omega x r, replaced by the arc R r - r
+        out[members] += (r @ rotation.T - r) - dt * linear
+    return out
+
 
 @hookimpl
 def biofilm_ib_integrators():
