@@ -35,6 +35,7 @@ from biofilm_ib.protocols import member
 from biofilm_ib.registry import Registry, default_registry
 from biofilm_ib.schema import plugin_defaults
 from biofilm_ib.simulation import Simulation, stop_between_steps
+from biofilm_ib.version import version
 
 log = logging.getLogger("biofilm_ib")
 
@@ -100,12 +101,6 @@ def unknown_key(key: str, overrides: list[str]) -> str | None:
             return f"{key}: unknown setting; {hint}allowed {level}: {', '.join(allowed)}"
         node = node[part]
     return None
-
-
-def _version() -> str:
-    from biofilm_ib.version import version
-
-    return version()
 
 
 def describe(sim: Simulation) -> str:
@@ -249,9 +244,9 @@ def _loop(sim: Simulation) -> str:
 def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
     spec = sim.spec
     attrs = {
-        "source": f"biofilm-ib {_version()}",
+        "source": f"biofilm-ib {version()}",
         "history": f"{time.strftime('%Y-%m-%dT%H:%M:%S')} biofilm-ib run",
-        "package_version": _version(),
+        "package_version": version(),
         "config": run.config_text,
         "seed": spec.seed,
         "wall_clock_seconds": run.wall_seconds(),

@@ -328,16 +328,22 @@ def version_line() -> str:
     return f"{PROGRAM} {version()} (hydra-core {hydra.__version__})"
 
 
+def _registry_or_exit(program: str):
+    """The default registry, or one line and exit 2 when a plugin does not fit its family or
+    cannot be imported."""
+    try:
+        return default_registry()
+    except ConfigError as exc:
+        print(f"{program}: plugin error: {exc}", file=sys.stderr)
+        sys.exit(2)
+
+
 def main() -> None:
     """Entry point of ``biofilm-ib``: run the default scene, or what the overrides compose."""
     if "--version" in sys.argv[1:]:
         print(version_line())
         return
-    try:
-        api.register_plugin_configs(default_registry())
-    except ConfigError as exc:
-        print(f"{PROGRAM}: plugin error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    api.register_plugin_configs(_registry_or_exit(PROGRAM))
     warnings.showwarning = _show_warning
     check_jobs(sys.argv[1:])
     _hydra_main()
@@ -347,11 +353,7 @@ def main() -> None:
 
 def list_plugins() -> None:
     """Entry point of ``biofilm-ib-plugins``: every family, its implementations and origin."""
-    try:
-        registry = default_registry()
-    except ConfigError as exc:
-        print(f"biofilm-ib-plugins: plugin error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    registry = _registry_or_exit("biofilm-ib-plugins")
     for family, names in registry.available().items():
         print(f"{family}:")
         for name in names:

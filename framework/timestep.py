@@ -105,13 +105,18 @@ def link_stiffness(sim: Simulation) -> np.ndarray:
     depth in 2D): the larger of ``|dT/dl|`` and, for a link in tension, the geometric stiffness
     ``T / l`` that resists turning it (a compressed link's is negative: it does not stiffen the
     network); ``LinkMechanics.stiffness`` at the committed memory (``elapsed = 0``)."""
+    links, length, tension = _committed_links(sim)
+    axial, geometric = sim.mechanics.stiffness(links, length, tension, sim.state.links, 0.0)
+    return np.maximum(np.abs(axial), np.maximum(geometric, 0.0))
+
+
+def _committed_links(sim: Simulation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The intact links of the current state, their lengths and their tensions at the
+    committed memory (``elapsed = 0``)."""
     table = sim.state.links
     links = np.flatnonzero(table.alive)
-    points = sim.points(sim.state.positions)
-    _, length = link_geometry(points, sim.network, sim.grid, links)
-    tension = sim.mechanics.tensions(links, length, table, 0.0)
-    axial, geometric = sim.mechanics.stiffness(links, length, tension, table, 0.0)
-    return np.maximum(np.abs(axial), np.maximum(geometric, 0.0))
+    _, length = link_geometry(sim.points(sim.state.positions), sim.network, sim.grid, links)
+    return links, length, sim.mechanics.tensions(links, length, table, 0.0)
 
 
 def stiffness_load(sim: Simulation) -> float:
@@ -156,10 +161,7 @@ def damping_load(sim: Simulation) -> float:
     if net is None or not sim.mechanics.stateful or not sim.state.links.alive.any():
         return 0.0
     table = sim.state.links
-    links = np.flatnonzero(table.alive)
-    points = sim.points(sim.state.positions)
-    _, length = link_geometry(points, net, sim.grid, links)
-    tension = sim.mechanics.tensions(links, length, table, 0.0)
+    links, length, tension = _committed_links(sim)
     short, longer = DAMPING_PROBE, 2.0 * DAMPING_PROBE
     fast, _ = sim.mechanics.stiffness(links, length, tension, table, short)
     slow, _ = sim.mechanics.stiffness(links, length, tension, table, longer)
@@ -185,13 +187,19 @@ def dashpot_bound(load: float, mu: float, rho: float, h: float, dim: int, height
     return 2.0 * CONSTANTS[dim][1] * rho * h ** dim / (load - gamma)
 
 
+def unconditionally_stable(sim: Simulation) -> bool:
+    """Whether ``sim``'s integrator is stable in the links at any step
+    (``stiff_step_factor = math.inf``)."""
+    return math.isinf(float(member(sim.integrator, "integrator", "stiff_step_factor")))
+
+
 def links_bounds(sim: Simulation) -> dict[str, float]:
     """The links' bounds (s) on the step of ``sim``'s integrator: ``stiffness`` (the springs)
     and ``dashpot`` (rate terms of the laws, explicit in euler and midpoint), each inf where it
     does not apply; both inf for an integrator unconditionally stable in the links."""
-    factor = float(member(sim.integrator, "integrator", "stiff_step_factor"))
-    if sim.network is None or math.isinf(factor):  # no links, or no bound from them
+    if sim.network is None or unconditionally_stable(sim):  # no links, or no bound from them
         return {"stiffness": math.inf, "dashpot": math.inf}
+    factor = float(member(sim.integrator, "integrator", "stiff_step_factor"))
     fluid, grid = sim.spec.fluid, sim.grid
     drag = float(member(sim.solver, "solver", "viscous_drag"))
     args = (fluid.rho * fluid.nu, fluid.rho, grid.h, grid.dim, grid.lengths[-1], drag)
@@ -278,8 +286,7 @@ def choose(spec: RunSpec, sim: Simulation) -> TimeStep:
         _check_given(float(spec.dt), starts, pieces)
         return TimeStep((0.0,), (float(spec.dt),), ("given",), auto=False, bounds=("given",))
     chosen = _auto(starts, pieces)
-    if sim.network is not None and math.isinf(
-            float(member(sim.integrator, "integrator", "stiff_step_factor"))):
+    if sim.network is not None and unconditionally_stable(sim):
         chosen = dataclasses.replace(chosen, reasons=tuple(
             f"{why}; no stiffness bound: the integrator is unconditionally stable in the links"
             for why in chosen.reasons))

@@ -99,7 +99,7 @@ class Implicit:
             return project(weights.spread(force))
 
         evaluation = sim.evaluate_forces(positions, dt)
-        force = np.array(evaluation.point_forces(sim.network)[:n])
+        force = evaluation.point_forces(sim.network)[:n]  # read only: shared
         stiffness = self.stiffness_matrix(sim, evaluation, dt)
         lid = sim.lid(state.t + dt)
         driven = sim.fluid_step(state.velocity, force_density(force), dt)
@@ -139,13 +139,6 @@ class Implicit:
             moved = rotated(positions, moved, sim.network.body, velocity, dt)
         broken = sim.commit(moved, dt)
         return StepReport(dt=dt, particle_velocity=velocity, broken=broken)
-
-    def fluid_solves(self) -> float:
-        """Mean fluid solves per step so far: the driven step, the final step and one per
-        Krylov iteration (GMRES applies the operator once more for a nonzero first guess)."""
-        if not self.iterations:
-            return 0.0
-        return 3.0 + float(np.mean(self.iterations))
 
     # --- the linearised link forces ----------------------------------------------------------
     @staticmethod
