@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from biofilm_ib.grid import Grid
 from biofilm_ib.protocols import Kernel, member
@@ -101,6 +102,24 @@ class SpreadingOperator:
                 index = (flat[:, :, None] + index[:, None, :]).reshape(self.n_particles, -1)
                 weight = (w[:, :, None] * weight[:, None, :]).reshape(self.n_particles, -1)
         return ComponentWeights(index=index, weight=weight, ceiling_ghost=ceiling_ghost)
+
+    def interpolation_matrix(self) -> sp.csr_matrix:
+        """Interpolation ``J`` (walls at rest) as a sparse matrix, ``(n_particles * dim, sum of
+        the component array sizes)``: row ``i * dim + c`` is particle ``i``'s component ``c``,
+        the columns are the components' ravelled arrays concatenated in order (wall rows
+        included, with zero weight), so ``J @ u == interpolate(u).ravel()``.  Spreading is
+        ``J.T / h**dim``."""
+        dim = self.grid.dim
+        rows, cols, values = [], [], []
+        offset = 0
+        for c, cw in enumerate(self.components):
+            rows.append(np.repeat(np.arange(self.n_particles) * dim + c, cw.index.shape[1]))
+            cols.append(cw.index.ravel() + offset)
+            values.append(cw.weight.ravel())
+            offset += int(np.prod(self.grid.velocity_shape(c)))
+        return sp.csr_matrix((np.concatenate(values), (np.concatenate(rows),
+                                                       np.concatenate(cols))),
+                             shape=(self.n_particles * dim, offset))
 
     def interpolate(self, velocity: tuple[np.ndarray, ...], lid_velocity: float = 0.0
                     ) -> np.ndarray:

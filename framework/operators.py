@@ -8,6 +8,7 @@ every flux through a wall carries a factor ``w = 0``.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from biofilm_ib.grid import CHANNEL, Grid
 
@@ -191,3 +192,65 @@ def update_pressure(memory: dict[str, np.ndarray], phi: np.ndarray, rho: float,
                     dt: float) -> None:
     """``p^{n+1/2} = p^{n-1/2} + rho phi / dt`` after the projection removed ``grad phi``."""
     memory["pressure"] = memory["pressure"] + (rho / dt) * phi
+
+
+# --- the same operators as sparse matrices (for preconditioners and direct solves) ---------------
+def _second_difference(n: int, kind: str) -> sp.csr_matrix:
+    """1D ``u[i-1] - 2 u[i] + u[i+1]`` (no 1/h^2): ``periodic``; ``odd`` (cell-centred next to a
+    wall half a cell away, ghost ``-u``); ``faces`` (on the faces of a walled axis, wall rows
+    included and returned as 0)."""
+    ones = np.ones(n)
+    t = sp.diags([ones[:-1], -2.0 * ones, ones[:-1]], [-1, 0, 1], format="lil")
+    if kind == "periodic":
+        t[0, n - 1] += 1.0
+        t[n - 1, 0] += 1.0
+    elif kind == "odd":
+        t[0, 0] = t[n - 1, n - 1] = -3.0
+    else:
+        t[0, :] = 0.0
+        t[n - 1, :] = 0.0
+    return t.tocsr()
+
+
+def _along(shape: tuple[int, ...], axis: int, matrix: sp.spmatrix) -> sp.csr_matrix:
+    """``matrix`` acting along array ``axis`` of a C-ordered array of ``shape``."""
+    out = sp.identity(1, format="csr")
+    for ax, n in enumerate(shape):
+        out = sp.kron(out, matrix if ax == axis else sp.identity(n), format="csr")
+    return out
+
+
+def sparse_laplacian(grid: Grid, c: int) -> sp.csr_matrix:
+    """``laplacian(grid, u, c)`` (walls at rest) as a sparse matrix on ``u.ravel()``, 1/m^2."""
+    shape = grid.velocity_shape(c)
+    wall = grid.dim - 1 if grid.kind == CHANNEL else None
+    out = sp.csr_matrix((int(np.prod(shape)),) * 2)
+    for d in range(grid.dim):
+        ax = grid.axis(d)
+        kind = "periodic" if d != wall else ("faces" if c == wall else "odd")
+        out = out + _along(shape, ax, _second_difference(shape[ax], kind))
+    if c == wall:  # the wall rows of w are held at 0
+        rows = np.ones(shape)
+        rows[0] = rows[-1] = 0.0
+        out = sp.diags(rows.ravel()) @ out
+    return (out / grid.h**2).tocsr()
+
+
+def sparse_divergence(grid: Grid) -> sp.csr_matrix:
+    """``divergence(grid, velocity)`` as a sparse matrix from the components' ravelled arrays,
+    concatenated in order, to the cell centres (1/m)."""
+    blocks = []
+    for d in range(grid.dim):
+        shape = grid.velocity_shape(d)
+        ax = grid.axis(d)
+        n = grid.cells[d]
+        if grid.periodic[d]:
+            step = sp.diags([-np.ones(n), np.ones(n - 1)], [0, 1], format="lil")
+            step[n - 1, 0] = 1.0
+        else:  # n cells from n + 1 faces
+            step = sp.diags([-np.ones(n), np.ones(n)], [0, 1], shape=(n, n + 1), format="lil")
+        block = sp.identity(1, format="csr")
+        for a, size in enumerate(shape):
+            block = sp.kron(block, step.tocsr() if a == ax else sp.identity(size), format="csr")
+        blocks.append(block)
+    return (sp.hstack(blocks) / grid.h).tocsr()

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse
 
 import biofilm_ib
 from biofilm_ib.errors import SimulationUnstable
@@ -223,3 +224,99 @@ def test_a_rigidly_rotating_body_keeps_its_distances_through_a_step():
         stretched = np.linalg.norm(straight[:20, None] - straight[None, :20], axis=-1)
         assert np.abs(stretched - before).max() > 1e-3  # what the correction removes
         np.testing.assert_allclose(moved[20:], x[20:] + dt * 0.1, rtol=0, atol=1e-15)
+
+
+# --- the Eulerian preconditioner --------------------------------------------------------------
+@pytest.mark.parametrize("grid_name", list(GRIDS))
+def test_the_sparse_mac_operators_are_the_operators(grid_name):
+    """The preconditioner's matrices against the operators the solvers invert, exactly."""
+    from biofilm_ib.operators import divergence, laplacian, sparse_divergence, sparse_laplacian
+
+    grid = GRIDS[grid_name]
+    rng = np.random.default_rng(3)
+    velocity = [rng.standard_normal(grid.velocity_shape(c)) for c in range(grid.dim)]
+    if grid.kind == "channel":
+        velocity[-1][0] = velocity[-1][-1] = 0.0  # w on the walls
+    for c in range(grid.dim):
+        expected = laplacian(grid, velocity[c], c)
+        got = sparse_laplacian(grid, c) @ velocity[c].ravel()
+        np.testing.assert_allclose(got, expected.ravel(), rtol=0,
+                                   atol=1e-13 * np.abs(expected).max())
+    flat = np.concatenate([u.ravel() for u in velocity])
+    expected = divergence(grid, tuple(velocity))
+    np.testing.assert_allclose(sparse_divergence(grid) @ flat, expected.ravel(), rtol=0,
+                               atol=1e-13 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("grid_name", list(GRIDS))
+def test_the_interpolation_matrix_is_interpolation_and_its_transpose_spreading(grid_name):
+    grid = GRIDS[grid_name]
+    rng = np.random.default_rng(4)
+    positions = rng.uniform(0.0, 1.0, (30, grid.dim)) * np.array(grid.lengths)
+    positions[:2, -1] = [0.2 * grid.h, grid.lengths[-1] - 0.3 * grid.h]  # stencils past walls
+    weights = SpreadingOperator(grid, get("kernel", "peskin4")(), positions)
+    matrix = weights.interpolation_matrix()
+    velocity = [rng.standard_normal(grid.velocity_shape(c)) for c in range(grid.dim)]
+    if grid.kind == "channel":
+        velocity[-1][0] = velocity[-1][-1] = 0.0
+    flat = np.concatenate([u.ravel() for u in velocity])
+    np.testing.assert_allclose(matrix @ flat, weights.interpolate(tuple(velocity)).ravel(),
+                               rtol=0, atol=1e-14)
+    force = rng.standard_normal((30, grid.dim))
+    spread = np.concatenate([f.ravel() for f in weights.spread(force)])
+    np.testing.assert_allclose(matrix.T @ force.ravel() / grid.cell_volume, spread, rtol=0,
+                               atol=1e-14 * np.abs(spread).max())
+
+
+def test_the_eulerian_preconditioner_is_the_exact_inverse_of_its_model():
+    """With the region the whole grid, ``r -> r - J E^-1 V r`` inverts
+    ``I + dt J (H + gamma D^T D)^-1 S K`` (Woodbury): checked against the model assembled
+    densely on the free velocity unknowns, to the round-off of E's condition (~1e9 here)."""
+    from biofilm_ib.operators import sparse_divergence, sparse_laplacian
+    from biofilm_ib.plugins.integrators.eulerian import EulerianPreconditioner
+
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(
+        ["scene=conceptual", "scene.domain.Nx=32", "scene.domain.Nz=16", "spring.G=1000",
+         "integrator=implicit", "~observers.figure", "~observers.snapshots"]))
+    grid, dt = sim.grid, 2e-3
+    rho, mu = sim.spec.fluid.rho, sim.spec.fluid.rho * sim.spec.fluid.nu
+    positions = sim.state.positions
+    evaluation = sim.evaluate_forces(positions, dt)
+    stiffness = sim.integrator.stiffness_matrix(sim, evaluation, dt)
+    interpolation = sim.weights(positions).interpolation_matrix()
+    preconditioner = EulerianPreconditioner(grid, rho, mu, margin=max(grid.cells))
+    preconditioner.update(interpolation, stiffness, dt)
+    free = preconditioner.region(interpolation)
+    assert free.size == sum(int(np.prod(grid.velocity_shape(c))) for c in range(grid.dim)) \
+        - 2 * grid.cells[0]  # every unknown but the wall rows of w
+    laplacian = scipy.sparse.block_diag([sparse_laplacian(grid, c) for c in range(grid.dim)]
+                                        ).toarray()[np.ix_(free, free)]
+    divergence = sparse_divergence(grid).toarray()[:, free]
+    h_penalised = (rho / dt) * np.eye(free.size) - mu * laplacian \
+        + preconditioner.gamma * divergence.T @ divergence
+    j = interpolation[:, free].toarray()
+    model = np.eye(j.shape[0]) + dt * j @ np.linalg.solve(h_penalised, j.T) \
+        / grid.cell_volume @ stiffness.toarray()
+    rng = np.random.default_rng(6)
+    v = rng.standard_normal(j.shape[0])
+    np.testing.assert_allclose(preconditioner(model @ v), v, rtol=0, atol=1e-6 * np.abs(v).max())
+
+
+def test_the_preconditioned_step_is_the_same_step_in_a_fraction_of_the_iterations():
+    """A stiff colony (1 kPa, the flow's step): eulerian and none solve the same linear system
+    to the same tolerance, so the positions agree to it; the unpreconditioned count grows like
+    ``sqrt(G dt / mu)`` (~270 here), the preconditioned one stays near 20."""
+    runs = {}
+    for choice in ("none", "eulerian"):
+        sim = biofilm_ib.make_simulation(biofilm_ib.compose(
+            ["scene=conceptual", "spring.G=1000", "integrator=implicit",
+             f"integrator.preconditioner={choice}", "integrator.max_iterations=1000",
+             "~observers.figure", "~observers.snapshots"]))
+        start = sim.state.positions.copy()
+        sim.advance()
+        runs[choice] = (sim.state.positions - start, sim.integrator.iterations)
+    moved, plain = runs["none"]
+    np.testing.assert_allclose(runs["eulerian"][0], moved, rtol=0,
+                               atol=1e-6 * np.abs(moved).max())
+    assert min(plain) > 150
+    assert max(runs["eulerian"][1]) < 40

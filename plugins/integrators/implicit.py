@@ -23,11 +23,16 @@ Then ``u^{n+1} = fluid_step(u^n, P S (F^n - K dX))``, the particles move with ``
 (each body's rigid rotation along its arc, ``rotated``: a straight step would stretch a
 rotating stiff body every step and brake it) and the step commits at the new positions
 (breakage, law memory) like every integrator.
-Fluid solves per step: three (the driven step, GMRES's first residual, the final step) plus one
-per Krylov iteration.
 
-Unpreconditioned, the iteration count grows with ``dt`` times the stiffness: a few tens at the
-paper's 1 Pa at the advective step, hundreds at 10 kPa (studies/implicit).
+Unpreconditioned, the iteration count grows like ``sqrt(G dt / mu)``: the links act inside the
+biofilm like an elastic viscosity ``G dt`` (a few tens of iterations at the paper's 1 Pa at the
+advective step, hundreds at 1 kPa).  ``preconditioner=eulerian`` (``eulerian.py``) factorises
+that viscosity's Eulerian operator on the biofilm's neighbourhood once per step and applies it
+on the right, so the residual GMRES tests is the true one and the solution is the same to the
+tolerance: about 20 iterations from 10 Pa to 10 kPa on the conceptual colony (studies/implicit).
+``auto`` uses it in 2D where the links' elastic viscosity is large enough to pay for the
+factorisation.  Fluid solves per step: three (the driven step, the warm start's residual, the
+final step) plus one per Krylov iteration.
 """
 
 from __future__ import annotations
@@ -48,8 +53,14 @@ from biofilm_ib.plugin import (
     hookimpl,
     member,
 )
+from biofilm_ib.plugins.integrators.eulerian import EulerianPreconditioner
 
 NO_LINKS = np.zeros(0, dtype=np.int64)
+PRECONDITIONERS = ("auto", "eulerian", "none")
+#: ``preconditioner=auto`` factorises when ``dt max(diag K) / (mu h^(dim-2))`` reaches this: on
+#: the conceptual colony at the flow's step, between 10 Pa (322: unpreconditioned is faster)
+#: and 100 Pa (3 222: the factorisation pays), studies/implicit
+AUTO_RATIO = 1000.0
 
 
 class Implicit:
@@ -68,7 +79,12 @@ class Implicit:
                  max_iterations: Annotated[int, Doc("", "Krylov iterations (fluid solves) a "
                                                         "step may take")] = 400,
                  rotations: Annotated[bool, Doc("", "move each body's rigid rotation along its "
-                                                    "arc, not its tangent")] = True):
+                                                    "arc, not its tangent")] = True,
+                 preconditioner: Annotated[str, Doc("", "the Krylov solve's preconditioner: "
+                                                        "eulerian (the links as an elastic "
+                                                        "viscosity, factorised per step), none, "
+                                                        "or auto (eulerian for stiff links "
+                                                        "in 2D)")] = "auto"):
         if not 0.0 < tolerance < 1.0:
             raise ConfigError(f"integrator.tolerance={tolerance}: allowed is 0 < tolerance < 1")
         if max_iterations < 1:
@@ -76,6 +92,11 @@ class Implicit:
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.rotations = rotations
+        if preconditioner not in PRECONDITIONERS:
+            raise ConfigError(f"integrator.preconditioner={preconditioner!r}: allowed are "
+                              f"{', '.join(PRECONDITIONERS)}")
+        self.preconditioner = preconditioner
+        self._eulerian: EulerianPreconditioner | None = None
         #: Krylov iterations of every step of this run (studies/implicit reads them)
         self.iterations: list[int] = []
 
@@ -109,27 +130,19 @@ class Implicit:
             response = sim.fluid_response(force_density((stiffness @ v).reshape(n, dim)), dt)
             return v + dt * weights.interpolate(response, 0.0).ravel()
 
-        operator = spla.LinearOperator((n * dim, n * dim), matvec=apply, dtype=float)
+        precondition = self.preconditioner_for(sim, weights, stiffness, dt)
         guess = state.integrator.get("displacement")
         if guess is None or guess.shape != rhs.shape:
             guess = np.zeros_like(rhs)
-        count = [0]
-
-        def counted(_residual: float) -> None:
-            count[0] += 1
-
-        displacement, info = spla.gmres(operator, rhs, x0=guess, rtol=self.tolerance,
-                                        atol=0.0, restart=self.max_iterations, maxiter=1,
-                                        callback=counted, callback_type="pr_norm")
-        if info != 0 or not np.all(np.isfinite(displacement)):
-            scale = max(float(np.linalg.norm(rhs)), 1e-300)
-            residual = float(np.linalg.norm(apply(displacement) - rhs)) / scale
+        displacement, iterations, residual, converged = self.solve(apply, precondition, rhs,
+                                                                   guess)
+        if not converged:
             raise SimulationUnstable(
                 f"the implicit step at t = {state.t:.6g} s (dt = {dt:.3g} s) did not converge: "
-                f"{count[0]} Krylov iterations, relative residual {residual:.2g} > tolerance "
+                f"{iterations} Krylov iterations, relative residual {residual:.2g} > tolerance "
                 f"{self.tolerance:g}; try integrator.max_iterations={2 * self.max_iterations}"
                 f" or a smaller dt")
-        self.iterations.append(count[0])
+        self.iterations.append(iterations)
         state.integrator["displacement"] = displacement
         linear_force = force - (stiffness @ displacement).reshape(n, dim)
         state.velocity = sim.fluid_step(state.velocity, force_density(linear_force), dt)
@@ -139,6 +152,59 @@ class Implicit:
             moved = rotated(positions, moved, sim.network.body, velocity, dt)
         broken = sim.commit(moved, dt)
         return StepReport(dt=dt, particle_velocity=velocity, broken=broken)
+
+    def preconditioner_for(self, sim: Simulation, weights, stiffness: sp.csr_matrix,
+                           dt: float):
+        """The right preconditioner of this step (a callable), or ``None``."""
+        if stiffness.nnz == 0 or self.preconditioner == "none":
+            return None
+        fluid = sim.spec.fluid
+        mu = fluid.rho * fluid.nu
+        if self.preconditioner == "auto":
+            # the links' elastic viscosity over the water's: the unpreconditioned iterations
+            # grow like its square root; below AUTO_RATIO they cost less than a factorisation
+            ratio = dt * float(stiffness.diagonal().max()) / (mu * sim.grid.h**(sim.grid.dim - 2))
+            if sim.grid.dim != 2 or ratio < AUTO_RATIO:
+                return None
+        if self._eulerian is None or self._eulerian.grid is not sim.grid:
+            self._eulerian = EulerianPreconditioner(sim.grid, fluid.rho, mu)
+        self._eulerian.update(weights.interpolation_matrix(), stiffness, dt)
+        return self._eulerian
+
+    def solve(self, apply, precondition, rhs: np.ndarray, guess: np.ndarray
+              ) -> tuple[np.ndarray, int, float, bool]:
+        """``apply(x) = rhs`` by right-preconditioned GMRES from ``guess``: the displacement,
+        the iterations, the relative residual ``|rhs - apply(x)| / |rhs|`` reached (the true
+        residual: right preconditioning does not change what is measured) and whether it
+        converged."""
+        scale = float(np.linalg.norm(rhs))
+        if scale == 0.0:
+            return np.zeros_like(rhs), 0, 0.0, True
+        start = rhs - apply(guess) if np.any(guess) else rhs
+        if float(np.linalg.norm(start)) <= self.tolerance * scale:
+            return guess, 0, float(np.linalg.norm(start)) / scale, True
+        size = rhs.size
+        if precondition is None:
+            operator = spla.LinearOperator((size, size), matvec=apply, dtype=float)
+            precondition = _identity
+        else:
+            operator = spla.LinearOperator((size, size), dtype=float,
+                                           matvec=lambda y: apply(precondition(y)))
+        count = [0]
+
+        def counted(_residual: float) -> None:
+            count[0] += 1
+
+        rtol = self.tolerance * scale / float(np.linalg.norm(start))
+        correction, info = spla.gmres(operator, start, rtol=rtol, atol=0.0,
+                                       restart=self.max_iterations, maxiter=1,
+                                       callback=counted, callback_type="pr_norm")
+        displacement = guess + precondition(correction)
+        residual = float(np.linalg.norm(rhs - apply(displacement))) / scale
+        # GMRES tests its own (recurrence) residual; the true one may differ by round-off
+        converged = bool(np.isfinite(residual)) and (
+            residual <= self.tolerance or (info == 0 and residual <= 100 * self.tolerance))
+        return displacement, count[0], residual, converged
 
     # --- the linearised link forces ----------------------------------------------------------
     @staticmethod
@@ -172,6 +238,10 @@ class Implicit:
         return sp.csr_matrix((np.concatenate(values), (np.concatenate(rows),
                                                        np.concatenate(cols))),
                              shape=(n * dim, n * dim))
+
+def _identity(v: np.ndarray) -> np.ndarray:
+    return v
+
 
 def rotated(positions: np.ndarray, moved: np.ndarray, body: np.ndarray, velocity: np.ndarray,
             dt: float) -> np.ndarray:

@@ -1,0 +1,140 @@
+"""The Eulerian preconditioner of the implicit coupling: the links as an elastic viscosity.
+
+The implicit step solves ``(I + dt J R S K) dX = b`` (``plugins/integrators/implicit.py``), with
+``R = P H^-1 P`` the fluid's response to a force, ``H = rho / dt - mu L`` its viscous operator and
+``P`` its projection.  By the Woodbury identity, an operator of the same form with ``R``
+replaced by ``(H + gamma D^T D)^-1`` (the projection replaced by a grad-div penalty, exact as
+``gamma -> oo`` in periodic directions) has the inverse
+
+    (I + dt J (H + gamma D^T D)^-1 S K)^-1 = I - J E^-1 V,
+    E = H + gamma D^T D + V J,     V = (dt / h^dim) J^T K,
+
+where ``V J = (dt / h^dim) J^T K J`` is the links' stiffness seen by the grid: inside a biofilm
+of modulus G it acts like an extra viscosity ``G dt``, which is why the unpreconditioned
+iteration count grows like ``sqrt(G dt / mu)``.  ``E`` is sparse, symmetric and positive
+definite.  It is assembled on the velocity unknowns the particles' stencils touch, widened by
+``margin`` cells (zero velocity beyond: the far field is left to the Krylov solver, which
+applies the exact ``R``), ordered by reverse Cuthill-McKee and factorised by a banded Cholesky
+(LAPACK), once per step at the step's positions: the preconditioner must be the exact inverse
+of an operator built from the same ``J`` and ``K`` as the step (one step stale, it is useless).
+
+Because ``E`` only preconditions, any approximation in it (the penalty, the truncation, a fluid
+solver with a different viscous operator) changes the iteration count, never the solution.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+from biofilm_ib.operators import sparse_divergence, sparse_laplacian
+from biofilm_ib.plugin import CHANNEL, Grid
+
+#: grad-div penalty over the largest diagonal of ``H + V J`` times h^2 (a viscosity); the
+#: iteration count is flat from 10 to 10^6 on the conceptual colony, so the value is not tuned
+PENALTY = 100.0
+#: above this many band entries (8 bytes each) the factorisation is SuperLU's instead
+BAND_LIMIT = 50_000_000
+
+
+class EulerianPreconditioner:
+    """``r -> r - J E^-1 V r``, the inverse of ``I + dt J (H + gamma D^T D)^-1 S K`` restricted
+    to the biofilm's neighbourhood; rebuilt by ``update`` at every step."""
+
+    def __init__(self, grid: Grid, rho: float, mu: float, margin: int = 2):
+        self.grid = grid
+        self.rho = rho
+        self.mu = mu
+        self.margin = margin
+        self.shapes = [grid.velocity_shape(c) for c in range(grid.dim)]
+        self.laplacian = sp.block_diag([sparse_laplacian(grid, c) for c in range(grid.dim)],
+                                       format="csr")
+        divergence = sparse_divergence(grid)
+        self.grad_div = (divergence.T @ divergence).tocsr()
+        free = []
+        for c, shape in enumerate(self.shapes):
+            mask = np.ones(shape, dtype=bool)
+            if grid.kind == CHANNEL and c == grid.dim - 1:
+                mask[0] = mask[-1] = False  # w on the walls is 0, not an unknown
+            free.append(mask)
+        self.free = free
+        self._factor = None
+
+    # --- the region ------------------------------------------------------------------------
+    def _dilate(self, mask: np.ndarray) -> np.ndarray:
+        """``mask`` widened by ``margin`` nodes along every axis (periodic ones wrap)."""
+        g = self.grid
+        for d in range(g.dim):
+            ax = g.axis(d)
+            grown = mask.copy()
+            for s in range(1, self.margin + 1):
+                if g.periodic[d]:
+                    grown |= np.roll(mask, s, axis=ax) | np.roll(mask, -s, axis=ax)
+                else:
+                    lead = [slice(None)] * mask.ndim
+                    trail = [slice(None)] * mask.ndim
+                    lead[ax], trail[ax] = slice(s, None), slice(None, -s)
+                    grown[tuple(lead)] |= mask[tuple(trail)]
+                    grown[tuple(trail)] |= mask[tuple(lead)]
+            mask = grown
+        return mask
+
+    def region(self, interpolation: sp.csr_matrix) -> np.ndarray:
+        """Indices of the unknowns within ``margin`` nodes of a particle's stencil."""
+        touched = np.zeros(interpolation.shape[1], dtype=bool)
+        touched[interpolation.indices[interpolation.data != 0.0]] = True
+        out, start = [], 0
+        for shape, free in zip(self.shapes, self.free, strict=True):
+            size = int(np.prod(shape))
+            mask = self._dilate(touched[start:start + size].reshape(shape)) & free
+            out.append(np.flatnonzero(mask.ravel()) + start)
+            start += size
+        return np.concatenate(out)
+
+    # --- build and apply -------------------------------------------------------------------
+    def update(self, interpolation: sp.csr_matrix, stiffness: sp.csr_matrix, dt: float) -> None:
+        """Factorise ``E`` for this step's ``J`` (``interpolation``) and ``K`` (``stiffness``)."""
+        if stiffness.nnz == 0:
+            self._factor = None
+            return
+        g = self.grid
+        region = self.region(interpolation)
+        jb = interpolation[:, region].tocsr()
+        vb = ((dt / g.cell_volume) * (jb.T @ stiffness)).tocsr()
+        links = (vb @ jb).tocsr()
+        viscous = (self.rho / dt) * sp.identity(region.size, format="csr") \
+            - self.mu * self.laplacian[region][:, region]
+        #: the grad-div penalty of this step (Pa s)
+        self.gamma = PENALTY * g.h**2 * float((viscous.diagonal() + links.diagonal()).max())
+        e = (viscous + links + self.gamma * self.grad_div[region][:, region]).tocsr()
+        order = reverse_cuthill_mckee(e, symmetric_mode=True)
+        e = e[order][:, order].tocoo()
+        self._j = jb[:, order].tocsr()
+        self._v = vb[order].tocsr()
+        lower = e.row >= e.col
+        band = int((e.row - e.col)[lower].max())
+        self._factor = None
+        if (band + 1) * region.size <= BAND_LIMIT:
+            banded = np.zeros((band + 1, region.size))
+            banded[(e.row - e.col)[lower], e.col[lower]] = e.data[lower]
+            try:
+                factor = sla.cholesky_banded(banded, lower=True, check_finite=False)
+                self._factor = ("band", factor)
+            except np.linalg.LinAlgError:  # not positive definite to round-off: fall back
+                pass
+        if self._factor is None:
+            self._factor = ("lu", spla.splu(e.tocsc(), permc_spec="MMD_AT_PLUS_A"))
+
+    def __call__(self, residual: np.ndarray) -> np.ndarray:
+        if self._factor is None:
+            return residual
+        kind, factor = self._factor
+        rhs = self._v @ residual
+        if kind == "band":
+            solution = sla.cho_solve_banded((factor, True), rhs, check_finite=False)
+        else:
+            solution = factor.solve(rhs)
+        return residual - self._j @ solution
