@@ -263,6 +263,9 @@ def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
             "solver", "kernel", "spring", "breakage", "integrator")),
         "third_party_plugins": ", ".join(run.registry.distributions()) or "none",
     }
+    statistics = member(sim.integrator, "integrator", "statistics")
+    if statistics is not None:
+        attrs.update({f"integrator_{key}": value for key, value in statistics().items()})
     net = sim.network
     if net is not None:
         attrs.update({"n_particles": net.n_particles,

@@ -226,6 +226,10 @@ OPTIONAL: dict[str, dict[str, OptionalMember]] = {
                                             "math.inf for a scheme unconditionally stable "
                                             "in the links, whose step dt: auto then takes "
                                             "from the flow alone"),
+        "statistics": OptionalMember(None, "statistics() -> {name: number}: what the "
+                                     "integrator measured over the run's steps (Krylov "
+                                     "iterations, fluid solves), recorded as the result's "
+                                     "integrator_<name> attributes; None: nothing to report"),
     },
     "body": {
         "closed_curve": OptionalMember(False, "True for a body whose points lie in order along "

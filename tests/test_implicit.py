@@ -320,3 +320,19 @@ def test_the_preconditioned_step_is_the_same_step_in_a_fraction_of_the_iteration
                                atol=1e-6 * np.abs(moved).max())
     assert min(plain) > 150
     assert max(runs["eulerian"][1]) < 40
+
+
+def test_the_result_records_the_krylov_iterations_and_fluid_solves():
+    ds = biofilm_ib.run(biofilm_ib.compose(
+        MEMBRANE + ["integrator=implicit", "dt=0.005", "duration=0.015"]), progress=False)
+    steps = ds.attrs["steps"]
+    assert steps == 3
+    mean = ds.attrs["integrator_krylov_iterations_mean"]
+    assert 1 <= mean <= ds.attrs["integrator_krylov_iterations_max"]
+    # the driven step, the warm start's residual (from the second step on), one per iteration,
+    # GMRES's check of the true residual and the final step
+    assert ds.attrs["integrator_fluid_solves_per_step"] == pytest.approx(
+        mean + 3 + (steps - 1) / steps)
+    euler = biofilm_ib.run(biofilm_ib.compose(MEMBRANE + ["dt=0.001", "duration=0.002"]),
+                           progress=False)
+    assert not any(key.startswith("integrator_") for key in euler.attrs)
