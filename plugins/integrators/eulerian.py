@@ -54,6 +54,7 @@ class EulerianPreconditioner:
                                        format="csr")
         divergence = sparse_divergence(grid)
         self.grad_div = (divergence.T @ divergence).tocsr()
+        self._minus_laplacian_diagonal = -self.laplacian.diagonal()
         free = []
         for c, shape in enumerate(self.shapes):
             mask = np.ones(shape, dtype=bool)
@@ -62,6 +63,8 @@ class EulerianPreconditioner:
             free.append(mask)
         self.free = free
         self._factor = None
+        self._region: np.ndarray | None = None
+        self._order: tuple[np.ndarray, np.ndarray] | None = None
 
     # --- the region ------------------------------------------------------------------------
     def _dilate(self, mask: np.ndarray) -> np.ndarray:
@@ -104,29 +107,62 @@ class EulerianPreconditioner:
         region = self.region(interpolation)
         jb = interpolation[:, region].tocsr()
         vb = ((dt / g.cell_volume) * (jb.T @ stiffness)).tocsr()
-        links = (vb @ jb).tocsr()
-        viscous = (self.rho / dt) * sp.identity(region.size, format="csr") \
-            - self.mu * self.laplacian[region][:, region]
+        links = (vb @ jb).tocoo()
+        laplacian, grad_div = self._restricted(region)
+        diagonal = self.rho / dt + self.mu * self._minus_laplacian_diagonal[region]
         #: the grad-div penalty of this step (Pa s)
-        self.gamma = PENALTY * g.h**2 * float((viscous.diagonal() + links.diagonal()).max())
-        e = (viscous + links + self.gamma * self.grad_div[region][:, region]).tocsr()
-        order = reverse_cuthill_mckee(e, symmetric_mode=True)
-        e = e[order][:, order].tocoo()
+        self.gamma = PENALTY * g.h**2 * float(
+            (diagonal + np.bincount(links.row[links.row == links.col],
+                                    links.data[links.row == links.col],
+                                    minlength=region.size)).max())
+        constant = (-self.mu * laplacian + self.gamma * grad_div).tocoo()
+        row = np.concatenate([constant.row, links.row, np.arange(region.size)])
+        col = np.concatenate([constant.col, links.col, np.arange(region.size)])
+        data = np.concatenate([constant.data, links.data, np.full(region.size, self.rho / dt)])
+        order, rank = self._ordering(region, row, col)
+        row, col = rank[row], rank[col]
+        lower = row >= col
+        offset, col, data = (row - col)[lower], col[lower], data[lower]
+        band = int(offset.max())
         self._j = jb[:, order].tocsr()
         self._v = vb[order].tocsr()
-        lower = e.row >= e.col
-        band = int((e.row - e.col)[lower].max())
         self._factor = None
         if (band + 1) * region.size <= BAND_LIMIT:
-            banded = np.zeros((band + 1, region.size))
-            banded[(e.row - e.col)[lower], e.col[lower]] = e.data[lower]
+            size = region.size  # duplicates (the three parts) summed by bincount
+            banded = np.bincount(offset * size + col, weights=data,
+                                 minlength=(band + 1) * size).reshape(band + 1, size)
             try:
                 factor = sla.cholesky_banded(banded, lower=True, check_finite=False)
                 self._factor = ("band", factor)
             except np.linalg.LinAlgError:  # not positive definite to round-off: fall back
                 pass
         if self._factor is None:
+            e = sp.csc_matrix((data, (offset + col, col)), shape=(region.size,) * 2)
+            e = e + sp.tril(e, -1).T
             self._factor = ("lu", spla.splu(e.tocsc(), permc_spec="MMD_AT_PLUS_A"))
+
+    def _restricted(self, region: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """The Laplacian and grad-div matrices on ``region`` (kept while the region is)."""
+        if self._region is None or not np.array_equal(self._region, region):
+            self._region = region
+            self._region_matrices = (self.laplacian[region][:, region].tocsr(),
+                                     self.grad_div[region][:, region].tocsr())
+            self._order = None
+        return self._region_matrices
+
+    def _ordering(self, region: np.ndarray, row: np.ndarray, col: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """A reverse Cuthill-McKee order of ``E``'s pattern and its inverse, kept while the
+        region is: the particles move a fraction of a cell per step, so the band it gives
+        stays narrow, and any order factorises the same matrix."""
+        if self._order is None:
+            pattern = sp.csr_matrix((np.ones(row.size, dtype=np.int8), (row, col)),
+                                    shape=(region.size,) * 2)
+            order = reverse_cuthill_mckee(pattern, symmetric_mode=True)
+            rank = np.empty_like(order)
+            rank[order] = np.arange(order.size)
+            self._order = (order, rank)
+        return self._order
 
     def __call__(self, residual: np.ndarray) -> np.ndarray:
         if self._factor is None:

@@ -1,0 +1,123 @@
+"""Issue 16's study: ``implicit`` against ``euler``, both at ``dt: auto``, on the conceptual
+colony without the floc, for 1.5 s of shear, side by side in one run::
+
+    .venv/bin/python studies/implicit/study.py [--G 1 10 100 1000 10000] [--duration 1.5]
+        [--euler-up-to 100]
+
+Per G: steps, wall time per simulated second, mean Krylov iterations and fluid solves per step
+(the result's ``integrator_*`` attributes), and where ``euler`` runs too (G up to
+``--euler-up-to``: at 1 kPa it needs 330 000 steps, about 25 minutes here) the agreement of the
+colony's top displacement (the ``tip`` observer), the floor's shear stress (mean over the last
+third of the run) and the broken-link count.  Writes ``study.csv``, ``study.md`` and
+``study.png`` next to this file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import biofilm_ib
+
+HERE = Path(__file__).resolve().parent
+SCENE = ["scene=conceptual", "~scene.bodies.floc", "observers.figure=false",
+         "observers.snapshots=false", "observers.progress=false", "+observers=tip"]
+
+
+def measure(G: float, integrator: str, duration: float) -> dict:
+    """One run: its cost and the quantities the two integrators are compared on."""
+    cfg = biofilm_ib.compose([*SCENE, f"spring.G={G}", f"integrator={integrator}",
+                              f"duration={duration}", "dt=auto"])
+    start = time.perf_counter()
+    ds = biofilm_ib.run(cfg, progress=False)
+    wall = time.perf_counter() - start
+    t = ds.time.values
+    late = t >= t[-1] - duration / 3
+    return {"G_Pa": G, "integrator": integrator, "dt_s": float(ds.attrs["dt"]),
+            "steps": int(ds.attrs["steps"]), "wall_s": wall, "wall_per_simulated_s": wall / t[-1],
+            "krylov_iterations": ds.attrs.get("integrator_krylov_iterations_mean", np.nan),
+            "fluid_solves_per_step": ds.attrs.get("integrator_fluid_solves_per_step", 1.0),
+            "tip_um": float(ds.tip_displacement_x[-1]) * 1e6,
+            "floor_stress_Pa": float(ds.floor_shear_stress[late].mean()),
+            "broken_links": int(ds.broken_links[-1])}
+
+
+def table(frame: pd.DataFrame) -> str:
+    """The markdown table: one row per G, implicit beside euler."""
+    rows = ["| G (Pa) | implicit steps | implicit s/s | iterations | fluid solves/step | "
+            "euler steps | euler s/s | tip implicit (um) | tip difference | floor stress "
+            "difference | broken links implicit / euler |",
+            "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for G, group in frame.groupby("G_Pa"):
+        i = group[group.integrator == "implicit"].iloc[0]
+        e = group[group.integrator == "euler"]
+        cells = [f"{G:g}", f"{i.steps}", f"{i.wall_per_simulated_s:.3g}",
+                 f"{i.krylov_iterations:.1f}", f"{i.fluid_solves_per_step:.1f}"]
+        if e.empty:
+            cells += ["-", "-", f"{i.tip_um:.3f}", "-", "-", f"{i.broken_links} / -"]
+        else:
+            e = e.iloc[0]
+            cells += [f"{e.steps}", f"{e.wall_per_simulated_s:.3g}", f"{i.tip_um:.3f}",
+                      f"{abs(i.tip_um - e.tip_um) / abs(e.tip_um):.2%}",
+                      f"{abs(i.floor_stress_Pa - e.floor_stress_Pa) / abs(e.floor_stress_Pa):.2%}",
+                      f"{i.broken_links} / {e.broken_links}"]
+        rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows) + "\n"
+
+
+def figure(frame: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (cost, its) = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    for name, marker in (("euler", "s"), ("implicit", "o")):
+        part = frame[frame.integrator == name].sort_values("G_Pa")
+        cost.loglog(part.G_Pa, part.wall_per_simulated_s, marker=marker, label=name)
+    cost.set_xlabel("G (Pa)")
+    cost.set_ylabel("wall time per simulated second (s)")
+    cost.legend()
+    part = frame[frame.integrator == "implicit"].sort_values("G_Pa")
+    its.semilogx(part.G_Pa, part.krylov_iterations, marker="o", label="Krylov iterations")
+    its.semilogx(part.G_Pa, part.fluid_solves_per_step, marker="^", label="fluid solves")
+    its.set_xlabel("G (Pa)")
+    its.set_ylabel("per implicit step")
+    its.set_ylim(bottom=0)
+    its.legend()
+    fig.suptitle("conceptual colony (no floc), 1.5 s, dt: auto")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--G", type=float, nargs="+", default=[1.0, 10.0, 100.0, 1e3, 1e4])
+    parser.add_argument("--duration", type=float, default=1.5)
+    parser.add_argument("--euler-up-to", type=float, default=100.0,
+                        help="largest G (Pa) at which euler runs too")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")
+    records = []
+    for G in args.G:
+        for integrator in ("implicit", "euler"):
+            if integrator == "euler" and G > args.euler_up_to:
+                continue
+            records.append(measure(G, integrator, args.duration))
+            r = records[-1]
+            print(f"G = {G:g} Pa, {integrator}: {r['steps']} steps, "
+                  f"{r['wall_per_simulated_s']:.3g} s per simulated s", flush=True)
+    frame = pd.DataFrame.from_records(records)
+    frame.to_csv(HERE / "study.csv", index=False)
+    (HERE / "study.md").write_text(table(frame))
+    figure(frame, HERE / "study.png")
+    print(table(frame))
+
+
+if __name__ == "__main__":
+    main()
