@@ -58,9 +58,9 @@ from biofilm_ib.plugins.integrators.eulerian import EulerianPreconditioner
 NO_LINKS = np.zeros(0, dtype=np.int64)
 PRECONDITIONERS = ("auto", "eulerian", "none")
 #: ``preconditioner=auto`` factorises when ``dt max(diag K) / (mu h^(dim-2))`` reaches this: on
-#: the conceptual colony at the flow's step, between 10 Pa (322: unpreconditioned is faster)
-#: and 100 Pa (3 222: the factorisation pays), studies/implicit
-AUTO_RATIO = 1000.0
+#: the conceptual colony at the flow's step, between 1 Pa (32: 15 iterations unpreconditioned,
+#: cheaper than a factorisation) and 10 Pa (322: 44 iterations, dearer), studies/implicit
+AUTO_RATIO = 100.0
 
 
 class Implicit:

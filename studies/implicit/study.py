@@ -2,7 +2,7 @@
 colony without the floc, for 1.5 s of shear, side by side in one run::
 
     .venv/bin/python studies/implicit/study.py [--G 1 10 100 1000 10000] [--duration 1.5]
-        [--euler-up-to 100]
+        [--euler-up-to 100] [--merge]
 
 Per G: steps, wall time per simulated second, mean Krylov iterations and fluid solves per step
 (the result's ``integrator_*`` attributes), and where ``euler`` runs too (G up to
@@ -101,6 +101,8 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=1.5)
     parser.add_argument("--euler-up-to", type=float, default=100.0,
                         help="largest G (Pa) at which euler runs too")
+    parser.add_argument("--merge", action="store_true",
+                        help="keep the other G values of study.csv (rerun some rows)")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     records = []
@@ -113,6 +115,10 @@ def main() -> None:
             print(f"G = {G:g} Pa, {integrator}: {r['steps']} steps, "
                   f"{r['wall_per_simulated_s']:.3g} s per simulated s", flush=True)
     frame = pd.DataFrame.from_records(records)
+    if args.merge and (HERE / "study.csv").exists():  # replace only the G values run now
+        kept = pd.read_csv(HERE / "study.csv")
+        frame = pd.concat([kept[~kept.G_Pa.isin(args.G)], frame], ignore_index=True)
+    frame = frame.sort_values(["G_Pa", "integrator"], ignore_index=True)
     frame.to_csv(HERE / "study.csv", index=False)
     (HERE / "study.md").write_text(table(frame))
     figure(frame, HERE / "study.png")
