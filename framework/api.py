@@ -265,7 +265,7 @@ def _attributes(sim: Simulation, run: RunContext, complete: bool) -> dict:
     }
     statistics = member(sim.integrator, "integrator", "statistics")
     if statistics is not None:
-        attrs.update({f"integrator_{key}": value for key, value in statistics().items()})
+        attrs.update({f"integrator_{key}": value for key, value in statistics(sim).items()})
     net = sim.network
     if net is not None:
         attrs.update({"n_particles": net.n_particles,

@@ -226,10 +226,12 @@ OPTIONAL: dict[str, dict[str, OptionalMember]] = {
                                             "math.inf for a scheme unconditionally stable "
                                             "in the links, whose step dt: auto then takes "
                                             "from the flow alone"),
-        "statistics": OptionalMember(None, "statistics() -> {name: number}: what the "
+        "statistics": OptionalMember(None, "statistics(sim) -> {name: number}: what the "
                                      "integrator measured over the run's steps (Krylov "
-                                     "iterations, fluid solves), recorded as the result's "
-                                     "integrator_<name> attributes; None: nothing to report"),
+                                     "iterations, fluid solves; kept in sim.state.integrator "
+                                     "so that a resumed run reports the whole run), recorded "
+                                     "as the result's integrator_<name> attributes; None: "
+                                     "nothing to report"),
     },
     "body": {
         "closed_curve": OptionalMember(False, "True for a body whose points lie in order along "

@@ -174,3 +174,21 @@ def test_a_checkpoint_written_before_the_one_namespace_still_decodes():
     restored = decode(old, arrays)
     assert restored.t == sim.state.t and restored.step == sim.state.step
     np.testing.assert_array_equal(restored.positions, sim.state.positions)
+
+
+def test_an_implicit_run_resumes_to_the_uninterrupted_result_and_statistics(tmp_path,
+                                                                           monkeypatch):
+    """The implicit step's warm start and run totals live in the State, and its preconditioner
+    is built from the step's own positions (its ordering from its region alone): the resumed
+    run is the uninterrupted one, its Krylov statistics included."""
+    run = RUN + ["integrator=implicit", "spring.G=1000", "duration=0.05"]
+    cfg = biofilm_ib.compose(run)
+    reference = biofilm_ib.run(cfg, progress=False)
+    assert reference.attrs["integrator_preconditioned_fraction"] == 1.0
+    interrupt_at(monkeypatch, 15)
+    biofilm_ib.run(cfg, outdir=tmp_path, progress=False)
+    monkeypatch.undo()
+    resumed = biofilm_ib.run(biofilm_ib.compose(run + ["resume=true"]), outdir=tmp_path,
+                            progress=False)
+    assert resumed.attrs["resumed"] == 1
+    _same_result(reference, resumed)

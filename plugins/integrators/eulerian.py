@@ -14,9 +14,10 @@ of modulus G it acts like an extra viscosity ``G dt``, which is why the unprecon
 iteration count grows like ``sqrt(G dt / mu)``.  ``E`` is sparse, symmetric and positive
 definite.  It is assembled on the velocity unknowns the particles' stencils touch, widened by
 ``margin`` cells (zero velocity beyond: the far field is left to the Krylov solver, which
-applies the exact ``R``), ordered by reverse Cuthill-McKee and factorised by a banded Cholesky
-(LAPACK), once per step at the step's positions: the preconditioner must be the exact inverse
-of an operator built from the same ``J`` and ``K`` as the step (one step stale, it is useless).
+applies the exact ``R``), ordered in node lines along its longest direction and factorised by
+a banded Cholesky (LAPACK), once per step at the step's positions: the preconditioner must be
+the exact inverse of an operator built from the same ``J`` and ``K`` as the step (one step
+stale, it is useless).
 
 Because ``E`` only preconditions, any approximation in it (the penalty, the truncation, a fluid
 solver with a different viscous operator) changes the iteration count, never the solution.
@@ -28,7 +29,6 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from biofilm_ib.operators import sparse_divergence, sparse_laplacian
 from biofilm_ib.plugin import CHANNEL, Grid
@@ -64,7 +64,14 @@ class EulerianPreconditioner:
         self.free = free
         self._factor = None
         self._region: np.ndarray | None = None
-        self._order: tuple[np.ndarray, np.ndarray] | None = None
+        # every unknown's node index along each direction, and its component
+        coordinates, component = [], []
+        for c, shape in enumerate(self.shapes):
+            index = np.indices(shape).reshape(grid.dim, -1)
+            coordinates.append(np.stack([index[grid.axis(d)] for d in range(grid.dim)]))
+            component.append(np.full(index.shape[1], c))
+        self._coordinates = np.concatenate(coordinates, axis=1)
+        self._component = np.concatenate(component)
 
     # --- the region ------------------------------------------------------------------------
     def _dilate(self, mask: np.ndarray) -> np.ndarray:
@@ -119,7 +126,7 @@ class EulerianPreconditioner:
         row = np.concatenate([constant.row, links.row, np.arange(region.size)])
         col = np.concatenate([constant.col, links.col, np.arange(region.size)])
         data = np.concatenate([constant.data, links.data, np.full(region.size, self.rho / dt)])
-        order, rank = self._ordering(region, row, col)
+        order, rank = self._ordering(region)
         row, col = rank[row], rank[col]
         lower = row >= col
         offset, col, data = (row - col)[lower], col[lower], data[lower]
@@ -147,22 +154,31 @@ class EulerianPreconditioner:
             self._region = region
             self._region_matrices = (self.laplacian[region][:, region].tocsr(),
                                      self.grad_div[region][:, region].tocsr())
-            self._order = None
         return self._region_matrices
 
-    def _ordering(self, region: np.ndarray, row: np.ndarray, col: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
-        """A reverse Cuthill-McKee order of ``E``'s pattern and its inverse, kept while the
-        region is: the particles move a fraction of a cell per step, so the band it gives
-        stays narrow, and any order factorises the same matrix."""
-        if self._order is None:
-            pattern = sp.csr_matrix((np.ones(row.size, dtype=np.int8), (row, col)),
-                                    shape=(region.size,) * 2)
-            order = reverse_cuthill_mckee(pattern, symmetric_mode=True)
-            rank = np.empty_like(order)
-            rank[order] = np.arange(order.size)
-            self._order = (order, rank)
-        return self._order
+    def _ordering(self, region: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A banded order of the region's unknowns and its inverse, from the region alone (so
+        that a resumed run factorises exactly what an uninterrupted one does): node lines
+        along the region's longest direction, the others inside them, the components last.
+        The band is then the coupling's reach along that direction times the unknowns per
+        line (about 460 on the conceptual colony, as reverse Cuthill-McKee's)."""
+        g = self.grid
+        coords = self._coordinates[:, region]
+        keys, extents = [], []
+        for d in range(g.dim):
+            c = coords[d]
+            if g.periodic[d]:  # start after the widest empty stretch, so a region across
+                n = g.cells[d]  # the seam is one interval
+                occupied = np.unique(c)
+                gaps = np.diff(np.append(occupied, occupied[0] + n))
+                c = np.mod(c - occupied[(int(np.argmax(gaps)) + 1) % occupied.size], n)
+            keys.append(c)
+            extents.append(int(c.max() - c.min()))
+        slow_to_fast = np.argsort(extents)[::-1]
+        order = np.lexsort((self._component[region], *[keys[d] for d in slow_to_fast[::-1]]))
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size)
+        return order, rank
 
     def __call__(self, residual: np.ndarray) -> np.ndarray:
         if self._factor is None:

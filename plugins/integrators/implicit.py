@@ -97,10 +97,8 @@ class Implicit:
                               f"{', '.join(PRECONDITIONERS)}")
         self.preconditioner = preconditioner
         self._eulerian: EulerianPreconditioner | None = None
-        #: Krylov iterations and fluid solves of every step this process took
+        #: Krylov iterations of every step this process took
         self.iterations: list[int] = []
-        self.fluid_solves: list[int] = []
-        self._preconditioned = 0
 
     # --- the step ----------------------------------------------------------------------------
     def step(self, sim: Simulation, dt: float) -> StepReport:
@@ -148,8 +146,11 @@ class Implicit:
                 f"{self.tolerance:g}; try integrator.max_iterations={2 * self.max_iterations}"
                 f" or a smaller dt")
         self.iterations.append(iterations)
-        self.fluid_solves.append(solves[0] + 1)  # and the final step
-        self._preconditioned += precondition is not None
+        # run totals in the State, so that a resumed run reports what an uninterrupted one does
+        totals = state.integrator.get("totals", np.zeros(5))
+        state.integrator["totals"] = totals + np.array(
+            [1.0, iterations, solves[0] + 1, precondition is not None, 0.0])  # + final step
+        state.integrator["totals"][4] = max(totals[4], iterations)
         state.integrator["displacement"] = displacement
         linear_force = force - (stiffness @ displacement).reshape(n, dim)
         state.velocity = sim.fluid_step(state.velocity, force_density(linear_force), dt)
@@ -160,14 +161,18 @@ class Implicit:
         broken = sim.commit(moved, dt)
         return StepReport(dt=dt, particle_velocity=velocity, broken=broken)
 
-    def statistics(self) -> dict[str, float]:
-        """Means over the steps this process took (recorded in the result's attributes)."""
-        if not self.iterations:
+    def statistics(self, sim: Simulation) -> dict[str, float]:
+        """Over the run's steps (recorded in the result's attributes): the mean and largest
+        Krylov iteration count, the mean fluid solves per step and the share of steps whose
+        solve was preconditioned."""
+        totals = sim.state.integrator.get("totals")
+        if totals is None or totals[0] == 0:
             return {}
-        return {"krylov_iterations_mean": float(np.mean(self.iterations)),
-                "krylov_iterations_max": int(np.max(self.iterations)),
-                "fluid_solves_per_step": float(np.mean(self.fluid_solves)),
-                "preconditioned_fraction": self._preconditioned / len(self.iterations)}
+        steps, iterations, solves, preconditioned, largest = (float(v) for v in totals)
+        return {"krylov_iterations_mean": iterations / steps,
+                "krylov_iterations_max": int(largest),
+                "fluid_solves_per_step": solves / steps,
+                "preconditioned_fraction": preconditioned / steps}
 
     def preconditioner_for(self, sim: Simulation, weights, stiffness: sp.csr_matrix,
                            dt: float):
