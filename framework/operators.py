@@ -112,9 +112,10 @@ def explicit_increment(grid: Grid, velocity: tuple[np.ndarray, ...],
     """The explicit part of a step, ``dt (f / rho - div(u u))`` per component (m/s).
 
     With ``add_velocity`` the result is ``u + dt (f / rho - div(u u))``, the right-hand side of
-    a backward-Euler step, built without further temporaries.
+    a backward-Euler step, built without further temporaries.  A fluid at rest has no advection
+    to compute (the implicit integrator's fluid responses start from rest).
     """
-    if with_advection:
+    if with_advection and any(u.any() for u in velocity):
         out = list(advection(grid, velocity))
         for s in out:
             s *= -dt
