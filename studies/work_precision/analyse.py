@@ -481,7 +481,7 @@ def figure(table: pd.DataFrame, cost: str = "cpu_seconds") -> None:
         g = table[table.measure == measure]
         for (solver, kernel, integrator), c in g.groupby(["solver", "kernel", "integrator"]):
             style = dict(color=colours[(solver, kernel)],
-                         marker="o" if integrator == "euler" else "s",
+                         marker={"euler": "o", "implicit": "^"}.get(integrator, "s"),
                          linestyle="-" if integrator == "euler" else "--")
             label = " / ".join(v for v in (solver, kernel, integrator) if v != "none")
             hs = c[c.sweep == "h"].sort_values(cost)

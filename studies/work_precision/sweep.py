@@ -48,6 +48,9 @@ RUNS = HERE / "runs"
 SOLVERS = ("fft", "projection_adi")
 KERNELS = ("peskin4", "peskin3")
 INTEGRATORS = ("euler", "midpoint")
+#: ``implicit`` runs with one solver and kernel (fft, peskin4) on the IB problems: the
+#: integrator changes only the links' coupling, and its cost is the Krylov solve
+IMPLICIT = ("fft", "peskin4", "implicit")
 QUIET = ["observers.figure=false", "observers.progress=false"]
 
 # --- the channel problems (scene couette: water, H = 300 um) -------------------------------------
@@ -241,6 +244,13 @@ def ellipse_cases() -> list[Case]:
                                       membrane_overrides(n, dt, ELLIPSE_T) + [f"kernel={kernel}"],
                                       sweep, sample=membrane_sample,
                                       sample_every=MEMBRANE_SAMPLE, final=membrane_final))
+    solver, kernel, integrator = IMPLICIT
+    for n, dt, sweep in [(32, 0.016 / 32, "h"), (64, 0.016 / 64, "h"), (32, 4e-3, "dt"),
+                         (32, 1e-3, "dt"), (32, 2.5e-4, "dt")]:
+        cases.append(Case("ellipse", solver, kernel, integrator, n, dt,
+                          membrane_overrides(n, dt, ELLIPSE_T) + [f"kernel={kernel}"], sweep,
+                          sample=membrane_sample, sample_every=MEMBRANE_SAMPLE,
+                          final=membrane_final))
     for kernel in KERNELS:
         n = 256
         cases.append(Case("ellipse", "fft", kernel, "euler", n, 0.016 / n, membrane_overrides(
@@ -279,24 +289,25 @@ def floc_cases() -> list[Case]:
     at 0.1 %, so that it spins as the rigid circle of the exact answer, half the shear rate."""
     cases: list[Case] = []
     H = 200e-6
-    for solver in SOLVERS:
-        for kernel in KERNELS:
-            for integrator in INTEGRATORS:
-                levels = [(nz, 1.25e-4 * (64 / nz), "h") for nz in (32, 64, 128)]
-                levels += [(64, dt, "dt") for dt in (6.25e-5, 3.125e-5)]
-                for nz, dt, sweep in levels:
-                    h = H / nz
-                    cases.append(Case(
-                        "floc", solver, kernel, integrator, nz, dt,
-                        ["scene=floc_shear", f"scene.domain.Nx={2 * nz}",
-                         f"scene.domain.Nz={nz}", f"scene.domain.H={H!r}",
-                         f"scene.domain.Lx={2 * H!r}", f"scene.lid.U={10.0 * H!r}",
-                         f"scene.bodies.floc.shape.center=[{H!r},{H / 2!r}]",
-                         "scene.network.perturbation=0", f"scene.network.d0={0.8 * h!r}",
-                         f"spring.G={FLOC_G!r}", f"kernel={kernel}", f"dt={dt!r}",
-                         f"duration={FLOC_T!r}"],
-                        sweep, sample=rotation_sample({}), sample_every=FLOC_SAMPLE,
-                        attrs={"shear_rate": 10.0, "H": H}))
+    combinations = [(s, k, i) for s in SOLVERS for k in KERNELS for i in INTEGRATORS]
+    for solver, kernel, integrator in [*combinations, IMPLICIT]:
+        levels = [(nz, 1.25e-4 * (64 / nz), "h") for nz in (32, 64, 128)]
+        levels += [(64, dt, "dt") for dt in (6.25e-5, 3.125e-5)]
+        if integrator == "implicit":  # and where the explicit couplings go unstable
+            levels += [(64, dt, "dt") for dt in (5e-4, 2.5e-4)]
+        for nz, dt, sweep in levels:
+            h = H / nz
+            cases.append(Case(
+                "floc", solver, kernel, integrator, nz, dt,
+                ["scene=floc_shear", f"scene.domain.Nx={2 * nz}",
+                 f"scene.domain.Nz={nz}", f"scene.domain.H={H!r}",
+                 f"scene.domain.Lx={2 * H!r}", f"scene.lid.U={10.0 * H!r}",
+                 f"scene.bodies.floc.shape.center=[{H!r},{H / 2!r}]",
+                 "scene.network.perturbation=0", f"scene.network.d0={0.8 * h!r}",
+                 f"spring.G={FLOC_G!r}", f"kernel={kernel}", f"dt={dt!r}",
+                 f"duration={FLOC_T!r}"],
+                sweep, sample=rotation_sample({}), sample_every=FLOC_SAMPLE,
+                attrs={"shear_rate": 10.0, "H": H}))
     return cases
 
 
@@ -306,14 +317,13 @@ def conceptual_cases() -> list[Case]:
     peskin4, midpoint).  The network (d0 = 5 um, seed 0) is the same in every run."""
     cases: list[Case] = []
     base = ["scene=conceptual", f"duration={CONCEPTUAL_T!r}"]
-    for solver in SOLVERS:
-        for kernel in KERNELS:
-            for integrator in INTEGRATORS:
-                for nz, dt, sweep in ((32, 2.5e-4, "h"), (64, 2.5e-4, "h"), (64, 1.25e-4, "dt")):
-                    cases.append(Case("conceptual", solver, kernel, integrator, nz, dt,
-                                      base + [f"scene.domain.Nx={2 * nz}",
-                                              f"scene.domain.Nz={nz}", f"kernel={kernel}",
-                                              f"dt={dt!r}"], sweep, final=colony_top_final))
+    combinations = [(s, k, i) for s in SOLVERS for k in KERNELS for i in INTEGRATORS]
+    for solver, kernel, integrator in [*combinations, IMPLICIT]:
+        for nz, dt, sweep in ((32, 2.5e-4, "h"), (64, 2.5e-4, "h"), (64, 1.25e-4, "dt")):
+            cases.append(Case("conceptual", solver, kernel, integrator, nz, dt,
+                              base + [f"scene.domain.Nx={2 * nz}", f"scene.domain.Nz={nz}",
+                                      f"kernel={kernel}", f"dt={dt!r}"], sweep,
+                              final=colony_top_final))
     cases.append(Case("conceptual", "fft", "peskin4", "midpoint", 128, 6.25e-5,
                       base + ["scene.domain.Nx=256", "scene.domain.Nz=128", "kernel=peskin4",
                               "dt=6.25e-05"], "reference", final=colony_top_final))
