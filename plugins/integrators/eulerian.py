@@ -161,7 +161,7 @@ class EulerianPreconditioner:
         that a resumed run factorises exactly what an uninterrupted one does): node lines
         along the region's longest direction, the others inside them, the components last.
         The band is then the coupling's reach along that direction times the unknowns per
-        line (about 460 on the conceptual colony, as reverse Cuthill-McKee's)."""
+        line: 318 on the conceptual colony, where reverse Cuthill-McKee gives 458."""
         g = self.grid
         coords = self._coordinates[:, region]
         keys, extents = [], []
