@@ -148,7 +148,8 @@ def test_dt_auto_takes_the_flows_step_and_says_why():
 def test_a_krylov_solve_that_does_not_converge_stops_the_run_in_one_line():
     sim = biofilm_ib.make_simulation(biofilm_ib.compose(
         MEMBRANE + ["integrator=implicit", "integrator.max_iterations=2",
-                    "integrator.tolerance=1e-12", "dt=0.05", "duration=0.5"]))
+                    "integrator.preconditioner=none", "integrator.tolerance=1e-12", "dt=0.05",
+                    "duration=0.5"]))
     with pytest.raises(SimulationUnstable) as caught:
         sim.advance()
     message = str(caught.value)
@@ -156,6 +157,7 @@ def test_a_krylov_solve_that_does_not_converge_stops_the_run_in_one_line():
     for part in ("did not converge", "2 Krylov iterations", "relative residual",
                  "integrator.max_iterations=4", "smaller dt"):
         assert part in message
+    assert "integrator.preconditioner=eulerian" in message  # it ran without one
 
 
 # --- dashpots --------------------------------------------------------------------------------

@@ -140,11 +140,13 @@ class Implicit:
         displacement, iterations, residual, converged = self.solve(apply, precondition, rhs,
                                                                    guess)
         if not converged:
+            others = (" or integrator.preconditioner=eulerian"
+                      if precondition is None and sim.grid.dim == 2 else "")
             raise SimulationUnstable(
                 f"the implicit step at t = {state.t:.6g} s (dt = {dt:.3g} s) did not converge: "
                 f"{iterations} Krylov iterations, relative residual {residual:.2g} > tolerance "
                 f"{self.tolerance:g}; try integrator.max_iterations={2 * self.max_iterations}"
-                f" or a smaller dt")
+                f"{others} or a smaller dt")
         self.iterations.append(iterations)
         # run totals in the State, so that a resumed run reports what an uninterrupted one does
         totals = state.integrator.get("totals", np.zeros(5))
