@@ -89,6 +89,13 @@ class Projection:
         self._inverse_laplacian = 1.0 / lam
         self._inverse_laplacian.flat[0] = 0.0
 
+    def projected(self, field: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+        """A divergence-free copy of the MAC field ``field`` with no flux through the walls
+        (the solvers' optional ``project``)."""
+        out = [np.array(c, dtype=float) for c in field]
+        self.project_inplace(out)
+        return tuple(out)
+
     def project_inplace(self, velocity: list[np.ndarray]) -> np.ndarray:
         """Make ``velocity`` (a list of MAC components) discretely divergence-free; returns the
         potential ``phi`` (m^2/s) whose gradient was removed."""

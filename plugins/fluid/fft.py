@@ -84,9 +84,7 @@ class FFTSolver:
     def project(self, field: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
         """The discrete projection of a MAC field onto divergence-free fields with no flux
         through the walls (a copy): what the step applies after its viscous solve."""
-        out = [np.array(c, dtype=float) for c in field]
-        self.projection.project_inplace(out)
-        return tuple(out)
+        return self.projection.projected(field)
 
     def divergence(self, velocity: tuple[np.ndarray, ...]) -> np.ndarray:
         return divergence(self.grid, velocity)

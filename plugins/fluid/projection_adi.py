@@ -282,9 +282,7 @@ class ProjectionADISolver:
     def project(self, field: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
         """The discrete projection of a MAC field onto divergence-free fields with no flux
         through the walls (a copy): what the step applies after its viscous solve."""
-        out = [np.array(c, dtype=float) for c in field]
-        self.projection.project_inplace(out)
-        return tuple(out)
+        return self.projection.projected(field)
 
     def step(self, velocity: tuple[np.ndarray, ...], force: tuple[np.ndarray, ...] | None,
              lid_velocity: float, dt: float) -> tuple[np.ndarray, ...]:

@@ -57,6 +57,9 @@ from biofilm_ib.plugins.integrators.eulerian import EulerianPreconditioner
 
 NO_LINKS = np.zeros(0, dtype=np.int64)
 PRECONDITIONERS = ("auto", "eulerian", "none")
+#: the run totals kept in ``state.integrator["totals"]``, in this order
+TOTALS = ("steps", "krylov_iterations", "fluid_solves", "preconditioned_steps",
+          "largest_krylov_iterations")
 #: ``preconditioner=auto`` factorises when ``dt max(diag K) / (mu h^(dim-2))`` reaches this: on
 #: the conceptual colony at the flow's step, between 1 Pa (32: 15 iterations unpreconditioned,
 #: cheaper than a factorisation) and 10 Pa (322: 44 iterations, dearer), studies/implicit
@@ -149,10 +152,11 @@ class Implicit:
                 f"{others} or a smaller dt")
         self.iterations.append(iterations)
         # run totals in the State, so that a resumed run reports what an uninterrupted one does
-        totals = state.integrator.get("totals", np.zeros(5))
-        state.integrator["totals"] = totals + np.array(
-            [1.0, iterations, solves[0] + 1, precondition is not None, 0.0])  # + final step
-        state.integrator["totals"][4] = max(totals[4], iterations)
+        steps, total, fluid_solves, preconditioned, largest = state.integrator.get(
+            "totals", np.zeros(len(TOTALS)))
+        state.integrator["totals"] = np.array([
+            steps + 1, total + iterations, fluid_solves + solves[0] + 1,  # and the final step
+            preconditioned + (precondition is not None), max(largest, iterations)])
         state.integrator["displacement"] = displacement
         linear_force = force - (stiffness @ displacement).reshape(n, dim)
         state.velocity = sim.fluid_step(state.velocity, force_density(linear_force), dt)
