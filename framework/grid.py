@@ -119,6 +119,25 @@ def minimum_image(vectors: np.ndarray, grid: Grid) -> np.ndarray:
     return vectors
 
 
+def dilate(mask: np.ndarray, grid: Grid, margin: int) -> np.ndarray:
+    """``mask`` (a boolean array over one of the grid's node sets, ``[z, (y,) x]``) widened by
+    ``margin`` nodes along every axis: periodic directions wrap, walls clip."""
+    for d in range(grid.dim):
+        ax = grid.axis(d)
+        grown = mask.copy()
+        for s in range(1, margin + 1):
+            if grid.periodic[d]:
+                grown |= np.roll(mask, s, axis=ax) | np.roll(mask, -s, axis=ax)
+            else:
+                lead = [slice(None)] * mask.ndim
+                trail = [slice(None)] * mask.ndim
+                lead[ax], trail[ax] = slice(s, None), slice(None, -s)
+                grown[tuple(lead)] |= mask[tuple(trail)]
+                grown[tuple(trail)] |= mask[tuple(lead)]
+        mask = grown
+    return mask
+
+
 def wrap(points: np.ndarray, grid: Grid) -> np.ndarray:
     """A copy of ``points`` (n, dim) wrapped into ``[0, L)`` along the periodic directions."""
     out = np.array(points, dtype=float, copy=True)

@@ -36,7 +36,7 @@ from biofilm_ib.cf import OPEN, time_axis
 from biofilm_ib.doc import Doc
 from biofilm_ib.errors import ConfigError, ConfigWarning, OutputError, SimulationUnstable
 from biofilm_ib.files import CONFIG_DIR, write_bytes_atomic
-from biofilm_ib.grid import BOX, CHANNEL, Grid, wrap
+from biofilm_ib.grid import BOX, CHANNEL, Grid, dilate, wrap
 from biofilm_ib.hookspecs import hookimpl
 from biofilm_ib.network import (
     BodyPiece,
@@ -94,6 +94,6 @@ __all__ = [
     "FluidSolver", "Grid", "Integrator", "Kernel", "NetworkParams", "Observer", "OutputError",
     "RunContext", "Schedule", "Shape", "Simulation", "SimulationUnstable", "SpringLaw",
     "StepReport",
-    "OPEN", "distances", "fill_lattice", "hookimpl", "lattice_nodes", "member", "time_axis", "wrap",
-    "write_bytes_atomic",
+    "OPEN", "dilate", "distances", "fill_lattice", "hookimpl", "lattice_nodes", "member",
+    "time_axis", "wrap", "write_bytes_atomic",
 ]

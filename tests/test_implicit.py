@@ -157,7 +157,7 @@ def test_a_krylov_solve_that_does_not_converge_stops_the_run_in_one_line():
     for part in ("did not converge", "2 Krylov iterations", "relative residual",
                  "integrator.max_iterations=4", "smaller dt"):
         assert part in message
-    assert "integrator.preconditioner=eulerian" in message  # it ran without one
+    assert "integrator.preconditioner=mobility" in message  # it ran without one
 
 
 # --- dashpots --------------------------------------------------------------------------------
@@ -304,12 +304,109 @@ def test_the_eulerian_preconditioner_is_the_exact_inverse_of_its_model():
     np.testing.assert_allclose(preconditioner(model @ v), v, rtol=0, atol=1e-6 * np.abs(v).max())
 
 
+def _colony_operator(cells: tuple[int, int], G: float, dt: float):
+    """The conceptual colony on a coarse grid: the simulation, the implicit step's ``J`` and
+    ``K`` at its start, and the step's operator ``v -> v + dt J R S K v`` from fluid solves."""
+    sim = biofilm_ib.make_simulation(biofilm_ib.compose(
+        ["scene=conceptual", f"scene.domain.Nx={cells[0]}", f"scene.domain.Nz={cells[1]}",
+         f"spring.G={G}", "integrator=implicit", "~observers.figure", "~observers.snapshots"]))
+    positions = sim.state.positions
+    weights = sim.weights(positions)
+    stiffness = sim.integrator.stiffness_matrix(sim, sim.evaluate_forces(positions, dt), dt)
+
+    def operator(v: np.ndarray) -> np.ndarray:
+        force = sim.solver.project(weights.spread((stiffness @ v).reshape(positions.shape)))
+        return v + dt * weights.interpolate(sim.fluid_response(force, dt), 0.0).ravel()
+
+    return sim, weights.interpolation_matrix(), stiffness, operator
+
+
+def test_the_mobility_tables_shifted_responses_are_the_fluid_solvers_responses():
+    """Every entry of ``R`` the mobility preconditioner gathers from its table (responses to a
+    unit force on one face per wall-normal index, shifted along x) is the response a fluid
+    solve gives to a unit force on that face: checked for sources across the channel and
+    across the periodic seam, to round-off."""
+    from biofilm_ib.plugins.integrators.mobility import MobilityPreconditioner
+
+    sim, _, _, _ = _colony_operator((32, 16), 1000.0, 2e-3)
+    grid, dt = sim.grid, 2e-3
+
+    def response(force, step):
+        return sim.fluid_response(sim.solver.project(force), step)
+
+    preconditioner = MobilityPreconditioner(grid, response)
+    sizes = [int(np.prod(grid.velocity_shape(c))) for c in range(grid.dim)]
+    rng = np.random.default_rng(8)
+    unknowns = np.sort(rng.choice(sum(sizes), 60, replace=False))
+    block = preconditioner.fluid_block(unknowns, dt)
+    for column in (0, 17, 59):
+        force = np.zeros(sum(sizes))
+        force[unknowns[column]] = 1.0
+        parts = np.split(force, np.cumsum(sizes)[:-1])
+        field = response(tuple(p.reshape(grid.velocity_shape(c)) for c, p in enumerate(parts)),
+                         dt)
+        direct = np.concatenate([f.ravel() for f in field])[unknowns]
+        np.testing.assert_allclose(block[:, column], direct, rtol=0,
+                                   atol=1e-10 * np.abs(direct).max())
+
+
+def test_the_mobility_preconditioner_inverts_the_steps_own_operator():
+    """At the positions and stiffness it is factorised for, the mobility preconditioner is the
+    inverse of the implicit step's operator applied by fluid solves (a stiff 1 kPa colony at
+    the flow's step, condition ~1e3): to single precision times the condition, 1e-3."""
+    from biofilm_ib.plugins.integrators.mobility import MobilityPreconditioner
+
+    dt = 2e-3
+    sim, interpolation, stiffness, operator = _colony_operator((32, 16), 1000.0, dt)
+    preconditioner = MobilityPreconditioner(
+        sim.grid, lambda force, step: sim.fluid_response(sim.solver.project(force), step))
+    preconditioner.update(interpolation, stiffness, dt)
+    rng = np.random.default_rng(9)
+    v = rng.standard_normal(stiffness.shape[0])
+    product = operator(v)
+    assert np.abs(product - v).max() > 10 * np.abs(v).max()  # the links matter here
+    np.testing.assert_allclose(preconditioner(product), v, rtol=0,
+                               atol=1e-3 * np.abs(v).max())
+
+
+def test_flexible_gmres_solves_to_its_tolerance_with_an_inexact_preconditioner():
+    """A nonsymmetric system against numpy's direct solve: FGMRES with a single-precision,
+    perturbed inverse as preconditioner reaches the tolerance the true residual shows (GMRES
+    without one needs all ``n`` iterations of a random matrix), and the
+    side product it carries is the linear map applied to the solution."""
+    from biofilm_ib.plugins.integrators.krylov import fgmres
+
+    rng = np.random.default_rng(10)
+    n = 80
+    matrix = np.eye(n) + 5.0 * rng.standard_normal((n, n)) / np.sqrt(n)
+    side = rng.standard_normal((30, n))
+    inexact = (np.linalg.inv(matrix) * (1 + 1e-3 * rng.standard_normal((n, n)))).astype(
+        np.float32)
+    b = rng.standard_normal(n)
+    x0 = rng.standard_normal(n)
+    for precondition in (None, lambda r: (inexact @ r.astype(np.float32)).astype(float)):
+        solution = fgmres(lambda v: (matrix @ v, side @ v), precondition, b, x0, 1e-10, n)
+        assert solution.converged
+        exact = np.linalg.solve(matrix, b)
+        assert np.linalg.norm(b - matrix @ solution.x) <= 1.01e-10 * np.linalg.norm(b)
+        np.testing.assert_allclose(solution.x, exact, rtol=0, atol=1e-7 * np.abs(exact).max())
+        np.testing.assert_allclose(solution.response, side @ solution.x, rtol=0,
+                                   atol=1e-10 * np.abs(side @ solution.x).max())
+        if precondition is None:
+            assert solution.iterations == n  # a random matrix: all of them
+        else:
+            assert solution.iterations <= 10  # a 0.1 % perturbed inverse: a handful
+    stalled = fgmres(lambda v: (matrix @ v, side @ v), None, b, x0, 1e-10, 3)
+    assert not stalled.converged and stalled.iterations == 3 and stalled.residual > 1e-10
+
+
 def test_the_preconditioned_step_is_the_same_step_in_a_fraction_of_the_iterations():
-    """A stiff colony (1 kPa, the flow's step): eulerian and none solve the same linear system
-    to the same tolerance, so the positions agree to it; the unpreconditioned count grows like
-    ``sqrt(G dt / mu)`` (~270 here), the preconditioned one stays near 20."""
+    """A stiff colony (1 kPa, the flow's step): mobility, eulerian and none solve the same
+    linear system to the same tolerance, so the positions agree to it; the unpreconditioned
+    count grows like ``sqrt(G dt / mu)`` (~270 here), the eulerian one stays near 20 and the
+    mobility one, each body's own operator inverted, at a handful."""
     runs = {}
-    for choice in ("none", "eulerian"):
+    for choice in ("none", "eulerian", "mobility"):
         sim = biofilm_ib.make_simulation(biofilm_ib.compose(
             ["scene=conceptual", "spring.G=1000", "integrator=implicit",
              f"integrator.preconditioner={choice}", "integrator.max_iterations=1000",
@@ -322,6 +419,11 @@ def test_the_preconditioned_step_is_the_same_step_in_a_fraction_of_the_iteration
                                atol=1e-6 * np.abs(moved).max())
     assert min(plain) > 150
     assert max(runs["eulerian"][1]) < 40
+    np.testing.assert_allclose(runs["mobility"][0], moved, rtol=0,
+                               atol=1e-6 * np.abs(moved).max())
+    # block diagonal over the colony and the floc (their coupling through the fluid left to
+    # the Krylov solver), each block the step's own operator: a handful
+    assert max(runs["mobility"][1]) <= 8
 
 
 def test_the_result_records_the_krylov_iterations_and_fluid_solves():
@@ -331,10 +433,10 @@ def test_the_result_records_the_krylov_iterations_and_fluid_solves():
     assert steps == 3
     mean = ds.attrs["integrator_krylov_iterations_mean"]
     assert 1 <= mean <= ds.attrs["integrator_krylov_iterations_max"]
-    # the driven step, the warm start's residual (from the second step on), one per iteration,
-    # GMRES's check of the true residual and the final step
+    # the driven step, the warm start's residual (from the second step on) and one per
+    # iteration; the step's velocity comes from the iterations' responses, not a solve
     assert ds.attrs["integrator_fluid_solves_per_step"] == pytest.approx(
-        mean + 3 + (steps - 1) / steps)
+        mean + 1 + (steps - 1) / steps)
     euler = biofilm_ib.run(biofilm_ib.compose(MEMBRANE + ["dt=0.001", "duration=0.002"]),
                            progress=False)
     assert not any(key.startswith("integrator_") for key in euler.attrs)

@@ -15,9 +15,9 @@ iteration count grows like ``sqrt(G dt / mu)``.  ``E`` is sparse, symmetric and 
 definite.  It is assembled on the velocity unknowns the particles' stencils touch, widened by
 ``margin`` cells (zero velocity beyond: the far field is left to the Krylov solver, which
 applies the exact ``R``), ordered in node lines along its longest direction and factorised by
-a banded Cholesky (LAPACK), once per step at the step's positions: the preconditioner must be
-the exact inverse of an operator built from the same ``J`` and ``K`` as the step (one step
-stale, it is useless).
+a banded Cholesky (LAPACK).  Kept from step to step (``implicit.Implicit.keeps``), it stays
+the exact inverse of the model at the positions it was built for; its ``J``, ``V`` and ``E``
+must come from the same positions (mixed, a stale ``E`` with the step's ``J`` is useless).
 
 Because ``E`` only preconditions, any approximation in it (the penalty, the truncation, a fluid
 solver with a different viscous operator) changes the iteration count, never the solution.
@@ -31,7 +31,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from biofilm_ib.operators import sparse_divergence, sparse_laplacian
-from biofilm_ib.plugin import CHANNEL, Grid
+from biofilm_ib.plugin import CHANNEL, Grid, dilate
 
 #: grad-div penalty over the largest diagonal of ``H + V J`` times h^2 (a viscosity); the
 #: iteration count is flat from 10 to 10^6 on the conceptual colony, so the value is not tuned
@@ -42,7 +42,7 @@ BAND_LIMIT = 50_000_000
 
 class EulerianPreconditioner:
     """``r -> r - J E^-1 V r``, the inverse of ``I + dt J (H + gamma D^T D)^-1 S K`` restricted
-    to the biofilm's neighbourhood; rebuilt by ``update`` at every step."""
+    to the biofilm's neighbourhood, at the positions of the last ``update``."""
 
     def __init__(self, grid: Grid, rho: float, mu: float, margin: int = 2):
         self.grid = grid
@@ -74,24 +74,6 @@ class EulerianPreconditioner:
         self._component = np.concatenate(component)
 
     # --- the region ------------------------------------------------------------------------
-    def _dilate(self, mask: np.ndarray) -> np.ndarray:
-        """``mask`` widened by ``margin`` nodes along every axis (periodic ones wrap)."""
-        g = self.grid
-        for d in range(g.dim):
-            ax = g.axis(d)
-            grown = mask.copy()
-            for s in range(1, self.margin + 1):
-                if g.periodic[d]:
-                    grown |= np.roll(mask, s, axis=ax) | np.roll(mask, -s, axis=ax)
-                else:
-                    lead = [slice(None)] * mask.ndim
-                    trail = [slice(None)] * mask.ndim
-                    lead[ax], trail[ax] = slice(s, None), slice(None, -s)
-                    grown[tuple(lead)] |= mask[tuple(trail)]
-                    grown[tuple(trail)] |= mask[tuple(lead)]
-            mask = grown
-        return mask
-
     def region(self, interpolation: sp.csr_matrix) -> np.ndarray:
         """Indices of the unknowns within ``margin`` nodes of a particle's stencil."""
         touched = np.zeros(interpolation.shape[1], dtype=bool)
@@ -99,14 +81,18 @@ class EulerianPreconditioner:
         out, start = [], 0
         for shape, free in zip(self.shapes, self.free, strict=True):
             size = int(np.prod(shape))
-            mask = self._dilate(touched[start:start + size].reshape(shape)) & free
+            mask = dilate(touched[start:start + size].reshape(shape), self.grid, self.margin) & free
             out.append(np.flatnonzero(mask.ravel()) + start)
             start += size
         return np.concatenate(out)
 
     # --- build and apply -------------------------------------------------------------------
-    def update(self, interpolation: sp.csr_matrix, stiffness: sp.csr_matrix, dt: float) -> None:
-        """Factorise ``E`` for this step's ``J`` (``interpolation``) and ``K`` (``stiffness``)."""
+    def update(self, interpolation: sp.csr_matrix, stiffness: sp.csr_matrix, dt: float,
+               group: int = 0, dofs: np.ndarray | None = None) -> None:
+        """Factorise ``E`` for this step's ``J`` (``interpolation``) and ``K`` (``stiffness``):
+        all unknowns at once (one Eulerian operator couples every body), one block only."""
+        if group != 0 or (dofs is not None and dofs.size != interpolation.shape[0]):
+            raise ValueError("the eulerian preconditioner factorises all unknowns as one block")
         if stiffness.nnz == 0:
             self._factor = None
             return

@@ -17,22 +17,30 @@ gradient part of a force only ever feeds the pressure.  The fluid step is linear
     (I + dt J R S K) dX = dt J u_F,
 
 an operator similar to ``I + dt M^1/2 K M^1/2`` (``M = J R S``): real eigenvalues >= 1.  It is
-solved for ``dX`` by GMRES (``scipy.sparse.linalg``), matrix-free (one spread, one fluid
+solved for ``dX`` by flexible GMRES (``krylov.py``), matrix-free (one spread, one fluid
 response, one interpolation per iteration), warm-started from the previous step's ``dX``.
-Then ``u^{n+1} = fluid_step(u^n, P S (F^n - K dX))``, the particles move with ``J u^{n+1}``
-(each body's rigid rotation along its arc, ``rotated``: a straight step would stretch a
-rotating stiff body every step and brake it) and the step commits at the new positions
-(breakage, law memory) like every integrator.
+Then ``u^{n+1} = u_F - R S K dX``, combined from the responses the iterations computed (no
+closing fluid solve), the particles move with ``J u^{n+1}`` (each body's rigid rotation along
+its arc, ``rotated``: a straight step would stretch a rotating stiff body every step and brake
+it) and the step commits at the new positions (breakage, law memory) like every integrator.
 
 Unpreconditioned, the iteration count grows like ``sqrt(G dt / mu)``: the links act inside the
 biofilm like an elastic viscosity ``G dt`` (a few tens of iterations at the paper's 1 Pa at the
-advective step, hundreds at 1 kPa).  ``preconditioner=eulerian`` (``eulerian.py``) factorises
-that viscosity's Eulerian operator on the biofilm's neighbourhood once per step and applies it
-on the right, so the residual GMRES tests is the true one and the solution is the same to the
-tolerance: about 20 iterations from 10 Pa to 10 kPa on the conceptual colony (studies/implicit).
-``auto`` uses it in 2D where the links' elastic viscosity is large enough to pay for the
-factorisation.  Fluid solves per step: four (the driven step, the warm start's residual,
-GMRES's closing check of the true residual, the final step) plus one per Krylov iteration.
+advective step, hundreds at 1 kPa).  Two preconditioners, applied on the right (the residual
+the solver tests is the true one, so the solution is the same to the tolerance):
+
+- ``mobility`` (``mobility.py``): the step's operator itself, ``M`` formed from a table of
+  fluid responses and ``I + dt M K`` factorised densely; two to five iterations from 1 Pa to
+  10 kPa on the conceptual colony (studies/implicit).  Up to ``MOBILITY_LIMIT`` unknowns.
+- ``eulerian`` (``eulerian.py``): the links' elastic viscosity as an Eulerian operator on the
+  biofilm's neighbourhood, a sparse factorisation; about 20 iterations, 2D only.
+
+Either is kept from step to step while it serves (``keeps``: the particles within
+``REUSE_DRIFT`` cells of where it was factorised, no link broken, ``REUSE_EXCESS``), and
+refactorised at once if a solve with a kept one does not converge.  ``auto`` takes
+``mobility`` where it fits, else ``eulerian`` in 2D where the links are stiff enough to pay
+for it, else none.  Fluid solves per step: the driven step and the warm start's residual, plus
+one per Krylov iteration.
 """
 
 from __future__ import annotations
@@ -42,7 +50,6 @@ from typing import Annotated
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from biofilm_ib.plugin import (
     ConfigError,
@@ -54,9 +61,11 @@ from biofilm_ib.plugin import (
     member,
 )
 from biofilm_ib.plugins.integrators.eulerian import EulerianPreconditioner
+from biofilm_ib.plugins.integrators.krylov import fgmres
+from biofilm_ib.plugins.integrators.mobility import MOBILITY_LIMIT, MobilityPreconditioner
 
 NO_LINKS = np.zeros(0, dtype=np.int64)
-PRECONDITIONERS = ("auto", "eulerian", "none")
+PRECONDITIONERS = ("auto", "mobility", "eulerian", "none")
 #: the run totals kept in ``state.integrator["totals"]``, in this order
 TOTALS = ("steps", "krylov_iterations", "fluid_solves", "preconditioned_steps",
           "largest_krylov_iterations")
@@ -64,6 +73,14 @@ TOTALS = ("steps", "krylov_iterations", "fluid_solves", "preconditioned_steps",
 #: the conceptual colony at the flow's step, between 1 Pa (32: 15 iterations unpreconditioned,
 #: cheaper than a factorisation) and 10 Pa (322: 44 iterations, dearer), studies/implicit
 AUTO_RATIO = 100.0
+#: a factorised preconditioner is kept from step to step, as the consistent inverse of the
+#: operator at the positions and stiffness it was built from, while no particle has moved more
+#: than this many grid spacings from there ...
+REUSE_DRIFT = 0.2
+#: ... no link has broken, and the Krylov iterations the steps since took beyond those of the
+#: step it was built for add up to at most this many (a factorisation costs the mobility
+#: preconditioner of the conceptual colony as much as about 100 iterations)
+REUSE_EXCESS = 100
 
 
 class Implicit:
@@ -84,10 +101,13 @@ class Implicit:
                  rotations: Annotated[bool, Doc("", "move each body's rigid rotation along its "
                                                     "arc, not its tangent")] = True,
                  preconditioner: Annotated[str, Doc("", "the Krylov solve's preconditioner: "
-                                                        "eulerian (the links as an elastic "
-                                                        "viscosity, factorised per step; 2D only), "
-                                                        "none, or auto (eulerian for stiff "
-                                                        "links in 2D)")] = "auto"):
+                                                        "mobility (the step's operator, "
+                                                        "factorised densely; up to 8000 "
+                                                        "unknowns), eulerian (the links as an "
+                                                        "elastic viscosity; 2D only), none, or "
+                                                        "auto (mobility where it fits, else "
+                                                        "eulerian for stiff links in "
+                                                        "2D)")] = "auto"):
         if not 0.0 < tolerance < 1.0:
             raise ConfigError(f"integrator.tolerance={tolerance}: allowed is 0 < tolerance < 1")
         if max_iterations < 1:
@@ -99,7 +119,12 @@ class Implicit:
             raise ConfigError(f"integrator.preconditioner={preconditioner!r}: allowed are "
                               f"{', '.join(PRECONDITIONERS)}")
         self.preconditioner = preconditioner
-        self._eulerian: EulerianPreconditioner | None = None
+        self._factorised: EulerianPreconditioner | MobilityPreconditioner | None = None
+        #: per block, the ``factorised_count`` the preconditioner in memory was made for
+        self._made: dict[int, int] = {}
+        self._kind: str | None = None
+        #: the links of the last stiffness matrix and its pattern (``_pattern``)
+        self._links: tuple[np.ndarray, tuple] | None = None
         #: Krylov iterations of every step this process took
         self.iterations: list[int] = []
 
@@ -130,36 +155,64 @@ class Implicit:
         rhs = dt * weights.interpolate(driven, lid).ravel()
 
         solves = [1]  # the driven step
+        sizes = [field.size for field in driven]
 
-        def apply(v: np.ndarray) -> np.ndarray:
+        def apply(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             solves[0] += 1
             response = sim.fluid_response(force_density((stiffness @ v).reshape(n, dim)), dt)
-            return v + dt * weights.interpolate(response, 0.0).ravel()
+            return (v + dt * weights.interpolate(response, 0.0).ravel(),
+                    np.concatenate([field.ravel() for field in response]))
 
-        precondition = self.preconditioner_for(sim, weights, stiffness, dt)
+        precondition, factorised = self.preconditioner_for(sim, weights, stiffness, dt)
         guess = state.integrator.get("displacement")
         if guess is None or guess.shape != rhs.shape:
             guess = np.zeros_like(rhs)
-        displacement, iterations, residual, converged = self.solve(apply, precondition, rhs,
-                                                                   guess)
-        if not converged:
-            others = (" or integrator.preconditioner=eulerian"
-                      if precondition is None and sim.grid.dim == 2 else "")
+        solution = fgmres(apply, precondition, rhs, guess, self.tolerance, self.max_iterations)
+        if not solution.converged and precondition is not None and not factorised:
+            # a kept factorisation that no longer serves: once more with a fresh one
+            precondition, factorised = self.preconditioner_for(sim, weights, stiffness, dt,
+                                                               fresh=True)
+            solution = fgmres(apply, precondition, rhs, guess, self.tolerance,
+                              self.max_iterations)
+        displacement, iterations = solution.x, solution.iterations
+        if not solution.converged:
+            others = ""
+            if precondition is None and rhs.size <= MOBILITY_LIMIT:
+                others = " or integrator.preconditioner=mobility"
+            elif precondition is None and dim == 2:
+                others = " or integrator.preconditioner=eulerian"
             raise SimulationUnstable(
                 f"the implicit step at t = {state.t:.6g} s (dt = {dt:.3g} s) did not converge: "
-                f"{iterations} Krylov iterations, relative residual {residual:.2g} > tolerance "
-                f"{self.tolerance:g}; try integrator.max_iterations={2 * self.max_iterations}"
-                f"{others} or a smaller dt")
+                f"{iterations} Krylov iterations, relative residual {solution.residual:.2g} > "
+                f"tolerance {self.tolerance:g}; try integrator.max_iterations="
+                f"{2 * self.max_iterations}{others} or a smaller dt")
+        if solution.response is None and np.any(displacement):
+            # the responses were not kept: the step's velocity from one more fluid solve
+            linear_force = force - (stiffness @ displacement).reshape(n, dim)
+            state.velocity = sim.fluid_step(state.velocity, force_density(linear_force), dt)
+            solves[0] += 1
+        elif solution.response is not None:
+            # u^{n+1} = u_F - R S K dX, by linearity from the responses GMRES applied
+            parts = np.split(solution.response, np.cumsum(sizes)[:-1])
+            state.velocity = tuple(field - part.reshape(field.shape)
+                                   for field, part in zip(driven, parts, strict=True))
+        else:
+            state.velocity = driven
         self.iterations.append(iterations)
         # run totals in the State, so that a resumed run reports what an uninterrupted one does
         steps, total, fluid_solves, preconditioned, largest = state.integrator.get(
             "totals", np.zeros(len(TOTALS)))
         state.integrator["totals"] = np.array([
-            steps + 1, total + iterations, fluid_solves + solves[0] + 1,  # and the final step
+            steps + 1, total + iterations, fluid_solves + solves[0],
             preconditioned + (precondition is not None), max(largest, iterations)])
         state.integrator["displacement"] = displacement
-        linear_force = force - (stiffness @ displacement).reshape(n, dim)
-        state.velocity = sim.fluid_step(state.velocity, force_density(linear_force), dt)
+        if precondition is not None:
+            if factorised:
+                reference, excess = iterations, 0
+            else:
+                _, reference, excess = state.integrator["factorised"]
+                excess += max(iterations - reference, 0)
+            state.integrator["factorised"] = np.array([dt, reference, excess])
         velocity = weights.interpolate(state.velocity, lid)
         moved = sim.move(positions, velocity, dt)
         if self.rotations:
@@ -181,65 +234,138 @@ class Implicit:
                 "preconditioned_fraction": preconditioned / steps}
 
     def preconditioner_for(self, sim: Simulation, weights, stiffness: sp.csr_matrix,
-                           dt: float):
-        """The right preconditioner of this step (a callable), or ``None``."""
+                           dt: float, fresh: bool = False):
+        """The right preconditioner of this step (a callable, or ``None``) and whether it was
+        factorised for this step (rather than kept from an earlier one, ``keeps``; never
+        where ``fresh``)."""
         if stiffness.nnz == 0 or self.preconditioner == "none":
-            return None
+            return None, False
         if self.preconditioner == "eulerian" and sim.grid.dim != 2:
             raise ConfigError("integrator.preconditioner=eulerian: 2D only (in 3D its "
                               "factorisation takes minutes per step); allowed in 3D are auto "
                               "and none")
+        kind = self.preconditioner
+        if kind == "auto":
+            kind = self.automatic(sim, weights, stiffness, dt)
+            if kind is None:
+                return None, False
+        self.prepare(sim, kind)
+        if kind == "mobility" and self.preconditioner == "mobility":
+            why = self._factorised.fits(weights.interpolation_matrix())
+            if why is not None:
+                raise ConfigError(f"integrator.preconditioner=mobility: {why}; allowed here "
+                                  f"are auto, none{' and eulerian' * (sim.grid.dim == 2)}")
+        groups = self.groups(sim, kind)
+        store = sim.state.integrator
+        positions = sim.state.positions
+        every = fresh or not self.keeps(sim, stiffness, dt)
+        if every:
+            store["factorised_positions"] = positions.copy()
+            store["factorised_data"] = stiffness.data.copy()
+            store["factorised_indices"] = stiffness.indices.copy()
+            store["factorised_indptr"] = stiffness.indptr.copy()
+            store["factorised_count"] = np.zeros(len(groups))
+            store["factorised_kind"] = np.array(PRECONDITIONERS.index(kind))
+            drift = np.zeros(len(groups))
+        else:
+            moved = np.abs(positions - store["factorised_positions"]).max(axis=1)
+            drift = np.array([moved[dofs[::positions.shape[1]] // positions.shape[1]].max()
+                              for dofs in groups])
+        entry_rows = np.repeat(np.arange(stiffness.shape[0]), np.diff(stiffness.indptr))
+        now = kept = None
+        for group, dofs in enumerate(groups):
+            count = store["factorised_count"]
+            if every or drift[group] > REUSE_DRIFT * sim.grid.h:
+                if now is None:
+                    now = weights.interpolation_matrix()
+                self._factorised.update(now, stiffness, dt, group, dofs)
+                particles = dofs[::positions.shape[1]] // positions.shape[1]
+                store["factorised_positions"][particles] = positions[particles]
+                mine = np.isin(entry_rows, dofs)
+                store["factorised_data"][mine] = stiffness.data[mine]
+                count[group] += 1
+                self._made[group] = int(count[group])
+            elif self._made.get(group) != int(count[group]):
+                # a resumed run: the factorisation the State records, made again
+                if kept is None:
+                    kept = (sim.weights(store["factorised_positions"]).interpolation_matrix(),
+                            sp.csr_matrix((store["factorised_data"], stiffness.indices,
+                                           stiffness.indptr), shape=stiffness.shape))
+                self._factorised.update(kept[0], kept[1], float(store["factorised"][0]), group,
+                                        dofs)
+                self._made[group] = int(count[group])
+        return self._factorised, every
+
+    @staticmethod
+    def groups(sim: Simulation, kind: str) -> list[np.ndarray]:
+        """The unknowns (``particle * dim + component``) of each block the preconditioner
+        factorises on its own: every body for ``mobility`` (so that a floc drifting through
+        the channel is refactorised without the colony it passes), all of them at once for
+        ``eulerian`` (one Eulerian operator)."""
+        n, dim = sim.state.positions.shape
+        if kind == "eulerian":
+            return [np.arange(n * dim)]
+        body = sim.network.body[:n]
+        return [(np.flatnonzero(body == b)[:, None] * dim + np.arange(dim)).ravel()
+                for b in np.unique(body)]
+
+    def automatic(self, sim: Simulation, weights, stiffness: sp.csr_matrix,
+                  dt: float) -> str | None:
+        """``preconditioner=auto``'s choice for this step: ``mobility`` where the step fits its
+        dense factorisation, else ``eulerian`` in 2D where the links' elastic viscosity is
+        large enough to pay for it, else none."""
+        store = sim.state.integrator
+        if store.get("factorised_kind") == PRECONDITIONERS.index("mobility") \
+                and self.keeps(sim, stiffness, dt):
+            return "mobility"  # it fitted when it was factorised
+        if stiffness.shape[0] <= MOBILITY_LIMIT:
+            self.prepare(sim, "mobility")
+            if self._factorised.fits(weights.interpolation_matrix()) is None:
+                return "mobility"
         fluid = sim.spec.fluid
         mu = fluid.rho * fluid.nu
-        if self.preconditioner == "auto":
-            # the links' elastic viscosity over the water's: the unpreconditioned iterations
-            # grow like its square root; below AUTO_RATIO they cost less than a factorisation
-            ratio = dt * float(stiffness.diagonal().max()) / (mu * sim.grid.h**(sim.grid.dim - 2))
-            if sim.grid.dim != 2 or ratio < AUTO_RATIO:
-                return None
-        if self._eulerian is None or self._eulerian.grid is not sim.grid:
-            self._eulerian = EulerianPreconditioner(sim.grid, fluid.rho, mu)
-        self._eulerian.update(weights.interpolation_matrix(), stiffness, dt)
-        return self._eulerian
+        # the links' elastic viscosity over the water's: the unpreconditioned iterations
+        # grow like its square root; below AUTO_RATIO they cost less than a factorisation
+        ratio = dt * float(stiffness.diagonal().max()) / (mu * sim.grid.h**(sim.grid.dim - 2))
+        return "eulerian" if sim.grid.dim == 2 and ratio >= AUTO_RATIO else None
 
-    def solve(self, apply, precondition, rhs: np.ndarray, guess: np.ndarray
-              ) -> tuple[np.ndarray, int, float, bool]:
-        """``apply(x) = rhs`` by right-preconditioned GMRES from ``guess``: the displacement,
-        the iterations, the relative residual ``|rhs - apply(x)| / |rhs|`` (at most the
-        tolerance where GMRES converged; measured where it did not) and whether it converged.
-        Right preconditioning leaves the residual GMRES tests the true one."""
-        scale = float(np.linalg.norm(rhs))
-        if scale == 0.0:
-            return np.zeros_like(rhs), 0, 0.0, True
-        start = rhs - apply(guess) if np.any(guess) else rhs
-        if float(np.linalg.norm(start)) <= self.tolerance * scale:
-            return guess, 0, float(np.linalg.norm(start)) / scale, True
-        size = rhs.size
-        precondition = _identity if precondition is None else precondition
+    def prepare(self, sim: Simulation, kind: str) -> None:
+        """Make the preconditioner in memory one of ``kind`` for ``sim`` (a new one, not yet
+        factorised, where it is not)."""
+        if self._factorised is not None and self._factorised.grid is sim.grid \
+                and self._kind == kind:
+            return
+        fluid = sim.spec.fluid
+        if kind == "eulerian":
+            self._factorised = EulerianPreconditioner(sim.grid, fluid.rho, fluid.rho * fluid.nu)
+        else:
+            project = member(sim.solver, "solver", "project")
+            self._factorised = MobilityPreconditioner(
+                sim.grid, lambda force, dt: sim.fluid_response(project(force), dt))
+        self._kind = kind
+        self._made = {}
 
-        operator = spla.LinearOperator((size, size), dtype=float,
-                                       matvec=lambda y: apply(precondition(y)))
-        count = [0]
-
-        def counted(_residual: float) -> None:
-            count[0] += 1
-
-        rtol = self.tolerance * scale / float(np.linalg.norm(start))
-        correction, info = spla.gmres(operator, start, rtol=rtol, atol=0.0,
-                                       restart=self.max_iterations, maxiter=1,
-                                       callback=counted, callback_type="pr_norm")
-        displacement = guess + precondition(correction)
-        if info == 0 and np.all(np.isfinite(displacement)):
-            # right preconditioning: GMRES's residual is the true one (to round-off)
-            return displacement, count[0], self.tolerance, True
-        residual = float(np.linalg.norm(rhs - apply(displacement))) / scale
-        return displacement, count[0], residual, bool(residual <= self.tolerance)
+    @staticmethod
+    def keeps(sim: Simulation, stiffness: sp.csr_matrix, dt: float) -> bool:
+        """Whether the factorisations the State records may still serve this step: the same
+        step and links, and the iterations spent beyond those of the step they were made for
+        within ``REUSE_EXCESS`` (each block is then refactorised on its own once a particle of
+        it is ``REUSE_DRIFT h`` from where it was made).  Decided from the State alone, so
+        that a resumed run factorises when an uninterrupted one does."""
+        store = sim.state.integrator
+        if "factorised" not in store:
+            return False
+        made_dt, _, excess = store["factorised"]
+        return bool(made_dt == dt and excess <= REUSE_EXCESS
+                    and store["factorised_positions"].shape == sim.state.positions.shape
+                    and np.array_equal(store["factorised_indptr"], stiffness.indptr)
+                    and np.array_equal(store["factorised_indices"], stiffness.indices))
 
     # --- the linearised link forces ----------------------------------------------------------
-    @staticmethod
-    def stiffness_matrix(sim: Simulation, evaluation, elapsed: float) -> sp.csr_matrix:
+    def stiffness_matrix(self, sim: Simulation, evaluation, elapsed: float) -> sp.csr_matrix:
         """``K = -dF/dX`` of the movable particles (``n dim`` square, N/m per entry in 3D),
-        positive semidefinite: per link ``max(dT/dl, 0) n n^T + max(T / l, 0)(I - n n^T)``."""
+        positive semidefinite: per link ``max(dT/dl, 0) n n^T + max(T / l, 0)(I - n n^T)``.
+        Its sparsity pattern is that of the links (``_pattern``): the same until one breaks."""
         net = sim.network
         n, dim = net.n_particles, sim.grid.dim
         axial, geometric = sim.link_stiffness(evaluation, elapsed)
@@ -248,28 +374,36 @@ class Implicit:
         outer = unit[:, :, None] * unit[:, None, :]
         block = (axial - geometric)[:, None, None] * outer \
             + geometric[:, None, None] * np.eye(dim)
-        i = net.link_i[evaluation.links]
-        j = net.link_j[evaluation.links]
-        rows, cols, values = [], [], []
-        a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
+        free_j = net.link_j[evaluation.links] < n
+        scatter, indices, indptr = self._pattern(sim, evaluation.links)
+        # the blocks (i, i), (j, j), (i, j), (j, i) of each link, as _pattern lists them
+        values = np.concatenate([block.ravel(), block[free_j].ravel(),
+                                 -block[free_j].ravel(), -block[free_j].ravel()])
+        data = np.bincount(scatter, weights=values, minlength=indices.size)
+        return sp.csr_matrix((data, indices, indptr), shape=(n * dim, n * dim))
 
-        def add(p: np.ndarray, q: np.ndarray, sign: float, mask: np.ndarray) -> None:
-            rows.append((p[mask, None, None] * dim + a).ravel())
-            cols.append((q[mask, None, None] * dim + b).ravel())
-            values.append((sign * block[mask]).ravel())
-
+    def _pattern(self, sim: Simulation, links: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For the links ``links``: where each entry of their ``dim x dim`` blocks goes in the
+        CSR data of ``K`` (duplicates summed), and its column indices and row pointers."""
+        if self._links is not None and np.array_equal(self._links[0], links):
+            return self._links[1]
+        net = sim.network
+        n, dim = net.n_particles, sim.grid.dim
+        i, j = net.link_i[links], net.link_j[links]
         free_j = j < n
-        every = np.ones(i.size, dtype=bool)
-        add(i, i, 1.0, every)
-        add(j, j, 1.0, free_j)
-        add(i, j, -1.0, free_j)
-        add(j, i, -1.0, free_j)
-        return sp.csr_matrix((np.concatenate(values), (np.concatenate(rows),
-                                                       np.concatenate(cols))),
-                             shape=(n * dim, n * dim))
-
-def _identity(v: np.ndarray) -> np.ndarray:
-    return v
+        a, b = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
+        rows, cols = [], []
+        for p, q in ((i, i), (j[free_j], j[free_j]), (i[free_j], j[free_j]),
+                     (j[free_j], i[free_j])):
+            rows.append((p[:, None, None] * dim + a).ravel())
+            cols.append((q[:, None, None] * dim + b).ravel())
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        keys, scatter = np.unique(rows * (n * dim) + cols, return_inverse=True)
+        indptr = np.searchsorted(keys // (n * dim), np.arange(n * dim + 1))
+        pattern = (scatter.ravel(), keys % (n * dim), indptr)
+        self._links = (links.copy(), pattern)
+        return pattern
 
 
 def rotated(positions: np.ndarray, moved: np.ndarray, body: np.ndarray, velocity: np.ndarray,
