@@ -321,24 +321,27 @@ def _colony_operator(cells: tuple[int, int], G: float, dt: float):
     return sim, weights.interpolation_matrix(), stiffness, operator
 
 
-def test_the_mobility_tables_shifted_responses_are_the_fluid_solvers_responses():
-    """Every entry of ``R`` the mobility preconditioner gathers from its table (responses to a
-    unit force on one face per wall-normal index, shifted along x) is the response a fluid
-    solve gives to a unit force on that face: checked for sources across the channel and
-    across the periodic seam, to round-off."""
-    from biofilm_ib.plugins.integrators.mobility import MobilityPreconditioner
+@pytest.mark.parametrize("grid_name", GRIDS)
+@pytest.mark.parametrize("solver_name", available()["solver"])
+def test_the_response_tables_shifted_responses_are_the_fluid_solvers_responses(grid_name,
+                                                                               solver_name):
+    """Every entry of ``R`` the response table gathers (responses to a unit force on one face
+    per component and wall-normal index, shifted along the periodic axes) is the response a
+    fluid solve gives to a unit force on that face: sources across the channel, next to the
+    walls and across the seams, to round-off (transforms and line solves: ~1e-15)."""
+    from biofilm_ib.plugins.integrators.response import ResponseTable
 
-    sim, _, _, _ = _colony_operator((32, 16), 1000.0, 2e-3)
-    grid, dt = sim.grid, 2e-3
+    grid, dt = GRIDS[grid_name], 1e-3
+    solver = get("solver", solver_name)(grid, FluidProperties(advection=False))
 
     def response(force, step):
-        return sim.fluid_response(sim.solver.project(force), step)
+        return solver.step(grid.zero_velocity(), solver.project(force), 0.0, step)
 
-    preconditioner = MobilityPreconditioner(grid, response)
+    table = ResponseTable(grid, response)
     sizes = [int(np.prod(grid.velocity_shape(c))) for c in range(grid.dim)]
     rng = np.random.default_rng(8)
     unknowns = np.sort(rng.choice(sum(sizes), 60, replace=False))
-    block = preconditioner.fluid_block(unknowns, dt)
+    block = table.fluid_block(unknowns, dt)
     for column in (0, 17, 59):
         force = np.zeros(sum(sizes))
         force[unknowns[column]] = 1.0
@@ -347,7 +350,7 @@ def test_the_mobility_tables_shifted_responses_are_the_fluid_solvers_responses()
                          dt)
         direct = np.concatenate([f.ravel() for f in field])[unknowns]
         np.testing.assert_allclose(block[:, column], direct, rtol=0,
-                                   atol=1e-10 * np.abs(direct).max())
+                                   atol=1e-12 * np.abs(direct).max())
 
 
 def test_the_mobility_preconditioner_inverts_the_steps_own_operator():
@@ -355,11 +358,12 @@ def test_the_mobility_preconditioner_inverts_the_steps_own_operator():
     inverse of the implicit step's operator applied by fluid solves (a stiff 1 kPa colony at
     the flow's step, condition ~1e3): to single precision times the condition, 1e-3."""
     from biofilm_ib.plugins.integrators.mobility import MobilityPreconditioner
+    from biofilm_ib.plugins.integrators.response import ResponseTable
 
     dt = 2e-3
     sim, interpolation, stiffness, operator = _colony_operator((32, 16), 1000.0, dt)
-    preconditioner = MobilityPreconditioner(
-        sim.grid, lambda force, step: sim.fluid_response(sim.solver.project(force), step))
+    preconditioner = MobilityPreconditioner(ResponseTable(
+        sim.grid, lambda force, step: sim.fluid_response(sim.solver.project(force), step)))
     preconditioner.update(interpolation, stiffness, dt)
     rng = np.random.default_rng(9)
     v = rng.standard_normal(stiffness.shape[0])

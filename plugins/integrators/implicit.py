@@ -63,6 +63,7 @@ from biofilm_ib.plugin import (
 from biofilm_ib.plugins.integrators.eulerian import EulerianPreconditioner
 from biofilm_ib.plugins.integrators.krylov import fgmres
 from biofilm_ib.plugins.integrators.mobility import MOBILITY_LIMIT, MobilityPreconditioner
+from biofilm_ib.plugins.integrators.response import ResponseTable
 
 NO_LINKS = np.zeros(0, dtype=np.int64)
 PRECONDITIONERS = ("auto", "mobility", "eulerian", "none")
@@ -123,6 +124,7 @@ class Implicit:
         #: per block, the ``factorised_count`` the preconditioner in memory was made for
         self._made: dict[int, int] = {}
         self._kind: str | None = None
+        self._table: ResponseTable | None = None
         #: the links of the last stiffness matrix and its pattern (``_pattern``)
         self._links: tuple[np.ndarray, tuple] | None = None
         #: Krylov iterations of every step this process took
@@ -309,6 +311,14 @@ class Implicit:
         return [(np.flatnonzero(body == b)[:, None] * dim + np.arange(dim)).ravel()
                 for b in np.unique(body)]
 
+    def response_table(self, sim: Simulation) -> ResponseTable:
+        """The table of the fluid's response (``response.py``) for ``sim``'s grid."""
+        if self._table is None or self._table.grid is not sim.grid:
+            project = member(sim.solver, "solver", "project")
+            self._table = ResponseTable(
+                sim.grid, lambda force, step: sim.fluid_response(project(force), step))
+        return self._table
+
     def automatic(self, sim: Simulation, weights, stiffness: sp.csr_matrix,
                   dt: float) -> str | None:
         """``preconditioner=auto``'s choice for this step: ``mobility`` where the step fits its
@@ -339,9 +349,7 @@ class Implicit:
         if kind == "eulerian":
             self._factorised = EulerianPreconditioner(sim.grid, fluid.rho, fluid.rho * fluid.nu)
         else:
-            project = member(sim.solver, "solver", "project")
-            self._factorised = MobilityPreconditioner(
-                sim.grid, lambda force, dt: sim.fluid_response(project(force), dt))
+            self._factorised = MobilityPreconditioner(self.response_table(sim))
         self._kind = kind
         self._made = {}
 
