@@ -15,7 +15,9 @@ step (``implicit.Implicit.keeps``).
 The factorisation is dense, ``(N dim)^3 / 3`` flops for ``N`` particles (17 ms in single
 precision for the 702-particle colony), and the block of ``R`` grows with the square of the
 faces the stencils reach; ``MOBILITY_LIMIT`` and ``BLOCK_LIMIT`` bound what it takes on (the
-3D mushroom's 21 519 unknowns are beyond it).
+3D mushroom's 21 519 unknowns are beyond it).  Splitting one body into spatial blocks to stay
+within them does not work: the coupling between the parts is what the preconditioner is for
+(the conceptual colony in 4 blocks needs 168 iterations at 100 Pa, unpreconditioned 113, whole 4).
 """
 
 from __future__ import annotations
