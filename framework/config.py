@@ -26,7 +26,7 @@ from omegaconf.errors import OmegaConfBaseException
 from biofilm_ib.errors import ConfigError, ConfigWarning
 from biofilm_ib.families import CHOICE, FAMILIES
 from biofilm_ib.grid import BOX, CHANNEL, Grid
-from biofilm_ib.lid import LidSchedule
+from biofilm_ib.lid import LidSchedule, OscillatingLid, StressLid
 from biofilm_ib.network import BuildContext, NetworkParams
 from biofilm_ib.protocols import Body, FluidProperties, Shape
 from biofilm_ib.registry import Registry
@@ -59,7 +59,7 @@ class RunSpec:
     scene: str
     grid: Grid
     fluid: FluidProperties
-    lid: LidSchedule
+    lid: LidSchedule | OscillatingLid | StressLid
     initial_flow: str
     duration: float
     dt: float | None  # None: ``dt: auto`` (biofilm_ib.timestep chooses it)
@@ -264,8 +264,30 @@ def _fluid(fluid: DictConfig) -> FluidProperties:
                            advection=bool(fluid.advection))
 
 
-def _lid(lid: DictConfig) -> LidSchedule:
+def _lid(lid: DictConfig, grid: Grid, fluid: FluidProperties
+         ) -> LidSchedule | OscillatingLid | StressLid:
     times, values = lid["times"], lid["values"]  # DictConfig.values is also a method
+    omega, stress, until = lid.get("omega"), lid.get("stress"), lid.get("stress_until")
+    if until is not None and stress is None:
+        raise ConfigError("scene.lid.stress_until: needs scene.lid.stress (Pa)")
+    if stress is not None:
+        if grid.kind != CHANNEL:
+            raise ConfigError("scene.lid.stress: needs a channel (a ceiling to drive)")
+        if lid.U is not None or times is not None or values is not None or omega is not None:
+            raise ConfigError("scene.lid.stress: a stress-controlled ceiling takes no U, "
+                              "times, values or omega (set them to null)")
+        schedule = LidSchedule.constant(float(stress))
+        if until is not None:
+            schedule = LidSchedule(times=(0.0, _positive("scene.lid.stress_until", until)),
+                                   values=(float(stress), 0.0))
+        return StressLid(stress=schedule, mu=fluid.rho * fluid.nu, H=grid.lengths[-1],
+                         h=grid.h)
+    if omega is not None:
+        if lid.U is None or times is not None or values is not None:
+            raise ConfigError("scene.lid.omega: an oscillating ceiling needs U (its speed "
+                              "amplitude, m/s) and no times/values")
+        return OscillatingLid(amplitude=float(lid.U),
+                              omega=_positive("scene.lid.omega", omega))
     if lid.U is not None:
         if times is not None or values is not None:
             raise ConfigError("scene.lid: give either U (constant) or times/values, not both")
@@ -356,7 +378,10 @@ def resolve(cfg: DictConfig, registry: Registry) -> RunSpec:
     dt = _time_step(run.dt, float(run.duration))
     grid = _grid(run.scene.domain)
     fluid = _fluid(run.scene.fluid)
-    lid = _lid(run.scene.lid)
+    lid = _lid(run.scene.lid, grid, fluid)
+    if isinstance(lid, StressLid) and run.scene.initial_flow == "couette":
+        raise ConfigError("scene.initial_flow=couette: a stress-controlled ceiling "
+                          "(scene.lid.stress) has no speed to start from; use rest")
     choices = {family: plugin_choice(registry, family, run[family], family)
                for family in CHOSEN}
     bodies = _bodies(run.scene, grid, registry, choices["spring"], choices["kernel"])

@@ -1,4 +1,5 @@
-"""Ceiling velocity schedules ``U(t)`` (m/s)."""
+"""The moving ceiling: a velocity schedule ``U(t)`` (m/s), piecewise constant or an
+oscillation, or a stress-controlled plate (creep)."""
 
 from __future__ import annotations
 
@@ -29,3 +30,67 @@ class LidSchedule:
     @property
     def max_speed(self) -> float:
         return float(max(abs(v) for v in self.values))
+
+
+@dataclass(frozen=True)
+class OscillatingLid:
+    """The ceiling of an oscillatory-shear rheometer: ``U(t) = amplitude sin(omega t)`` (m/s)
+    from t = 0 (at rest before), so that it starts without a jump; its displacement is
+    ``amplitude (1 - cos(omega t)) / omega``.  One piece (``times = (0,)``) for the step
+    choice; its speed bound is ``max_speed = |amplitude|``."""
+
+    amplitude: float
+    omega: float
+
+    @property
+    def times(self) -> tuple[float, ...]:
+        return (0.0,)
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        return (self.amplitude,)
+
+    def __call__(self, t: float) -> float:
+        return self.amplitude * float(np.sin(self.omega * t)) if t >= 0.0 else 0.0
+
+    @property
+    def max_speed(self) -> float:
+        return abs(float(self.amplitude))
+
+
+@dataclass(frozen=True)
+class StressLid:
+    """A stress-controlled ceiling (a creep test): a massless plate on which the shear stress
+    ``stress(t)`` (Pa, a ``LidSchedule`` of stresses) acts; its velocity is what makes the
+    fluid's viscous stress on it that stress.
+
+    On the MAC grid the ceiling's stress is ``mu (U - u_top) / (h / 2)``, with ``u_top`` the
+    plane-averaged x velocity of the top row of u-nodes, so the step from ``t`` to ``t + dt``
+    moves the plate at ``U = u_top(t) + stress(t + dt) h / (2 mu)`` (``plate_velocity``):
+    lagged by one step, first order in ``dt`` like the steps it drives.  The plate's velocity
+    depends on the flow, so ``biofilm_ib.simulation`` keeps it in the State.  Its speed bound
+    (``max_speed``, for the step choice and the guard) is that of the plate over a channel of
+    water alone, ``max |stress| H / mu``: a sample in the channel only slows it.
+    """
+
+    stress: LidSchedule
+    mu: float  #: the fluid's dynamic viscosity (Pa s)
+    H: float   #: the channel's height (m)
+    h: float   #: the grid spacing (m)
+
+    @property
+    def times(self) -> tuple[float, ...]:
+        return self.stress.times
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        return self.stress.values
+
+    def plate_velocity(self, u_top: float, t: float) -> float:
+        """The plate's velocity (m/s) over the step that ends at ``t``, from the top row's
+        mean x velocity ``u_top`` (m/s) at the step's start."""
+        return u_top + self.stress(t) * 0.5 * self.h / self.mu
+
+    @property
+    def max_speed(self) -> float:
+        return self.stress.max_speed * self.H / self.mu

@@ -132,6 +132,14 @@ class Network:
     d0: float
     attached_bodies: list[str] = field(default_factory=list)
 
+    def body_index(self, name: str, setting: str) -> int:
+        """The index of the body ``name``; a one-line ``ConfigError`` naming the ``setting``
+        that asked for it and the bodies there are, if it has none."""
+        if name not in self.body_names:
+            raise ConfigError(f"{setting}={name!r}: no such body; the scene has "
+                              f"{', '.join(self.body_names)}")
+        return self.body_names.index(name)
+
     @property
     def positions(self) -> np.ndarray:
         """The particles' points (a view): their positions at t = 0 in a built network."""

@@ -38,6 +38,7 @@ from biofilm_ib.errors import ConfigError, ConfigWarning, OutputError, Simulatio
 from biofilm_ib.files import CONFIG_DIR, write_bytes_atomic
 from biofilm_ib.grid import BOX, CHANNEL, Grid, dilate, wrap
 from biofilm_ib.hookspecs import hookimpl
+from biofilm_ib.lid import LidSchedule, OscillatingLid, StressLid
 from biofilm_ib.network import (
     BodyPiece,
     BuildContext,
@@ -91,9 +92,10 @@ __all__ = [
     "OPTIONAL", "PROTOCOL_VERSION",
     "AnyOf", "AtTimes", "Body", "BodyPiece", "BreakageRule", "BuildContext", "ConfigError",
     "ConfigWarning", "Doc", "EverySteps", "EveryTime", "EveryWall", "FluidProperties",
-    "FluidSolver", "Grid", "Integrator", "Kernel", "NetworkParams", "Observer", "OutputError",
+    "FluidSolver", "Grid", "Integrator", "Kernel", "LidSchedule", "NetworkParams", "Observer",
+    "OscillatingLid", "OutputError",
     "RunContext", "Schedule", "Shape", "Simulation", "SimulationUnstable", "SpringLaw",
-    "StepReport",
+    "StepReport", "StressLid",
     "OPEN", "dilate", "distances", "fill_lattice", "hookimpl", "lattice_nodes", "member",
     "time_axis", "wrap", "write_bytes_atomic",
 ]

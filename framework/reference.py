@@ -21,6 +21,8 @@ __all__ = [
     "couette_semi_discrete",
     "couette_startup",
     "equal_area_radius",
+    "jeffreys_complex_modulus",
+    "jeffreys_compliance",
     "jeffreys_creep",
     "taylor_green",
     "taylor_green_rate",
@@ -186,6 +188,45 @@ def jeffreys_creep(t: np.ndarray, force: float, kappa: float, damping: float,
     tau = damping * lam / (kappa * lam + damping)
     e = e_inf * (1.0 - np.exp(-t / tau))
     return r0 + e + e_inf / lam * (t - tau * (1.0 - np.exp(-t / tau)))
+
+
+def jeffreys_complex_modulus(omega: np.ndarray | float, G: float, viscosity: float = 0.0,
+                             relaxation_time: float = np.inf, mu: float = 0.0) -> np.ndarray:
+    """``G* = G' + i G''`` (Pa) of a continuum Jeffreys material in a fluid of viscosity ``mu``.
+
+    A Maxwell element (modulus ``G``, relaxation time ``lambda``) in parallel with the dashpot
+    ``viscosity + mu`` (Pa s):  ``G* = G i omega lambda / (1 + i omega lambda)
+    + i omega (viscosity + mu)``, so ``G' = G w^2 / (1 + w^2)``, ``G'' = G w / (1 + w^2)
+    + omega (viscosity + mu)`` with ``w = omega lambda`` (Ferry, Viscoelastic Properties of
+    Polymers, 3rd ed., ch. 3).  ``relaxation_time = inf`` is the Kelvin-Voigt solid
+    ``G + i omega (viscosity + mu)``; with ``viscosity = 0`` too, a Hookean network in water.
+    ``omega`` in rad/s.
+    """
+    omega = np.asarray(omega, dtype=float)
+    dashpot = 1j * omega * (viscosity + mu)
+    if np.isinf(relaxation_time):
+        return G + dashpot
+    w = omega * relaxation_time
+    return G * 1j * w / (1.0 + 1j * w) + dashpot
+
+
+def jeffreys_compliance(t: np.ndarray, G: float, viscosity: float = 0.0,
+                        relaxation_time: float = np.inf, mu: float = 0.0) -> np.ndarray:
+    """Creep compliance ``J(t) = gamma(t) / sigma0`` (1/Pa) of the continuum material of
+    ``jeffreys_complex_modulus`` under a shear stress ``sigma0`` applied at t = 0.
+
+    The same two linear ODEs as a link under constant tension (``jeffreys_creep`` with the
+    force ``sigma0 = 1``, stiffness ``G``, damping ``viscosity + mu``): a retarded elastic
+    strain ``(1 - exp(-t / tau)) lambda / (G lambda + eta)`` and, for a finite ``lambda``, a
+    steady flow.  Needs ``viscosity + mu > 0`` (a bare spring jumps to ``1 / G``).
+    """
+    eta = viscosity + mu
+    if not eta > 0:
+        raise ValueError("jeffreys_compliance: needs viscosity + mu > 0 (Pa s)")
+    t = np.asarray(t, dtype=float)
+    if np.isinf(relaxation_time):
+        return (1.0 - np.exp(-t * G / eta)) / G
+    return jeffreys_creep(t, 1.0, G, eta, relaxation_time, 0.0)
 
 
 # --- membranes -----------------------------------------------------------------------------------

@@ -68,6 +68,12 @@ class LidSchema:
     times: list[float] | None = _doc(None, "s", "a piecewise-constant schedule: the times at "
                                                 "which the speed changes")
     values: list[float] | None = _doc(None, "m s-1", "the speeds from each of those times on")
+    omega: float | None = _doc(None, "rad s-1", "with U: the ceiling oscillates, U sin(omega t) "
+                                                "(oscillatory shear, biofilm-ib-rheology)")
+    stress: float | None = _doc(None, "Pa", "instead of a speed: a stress-controlled ceiling "
+                                            "(creep), the shear stress on it")
+    stress_until: float | None = _doc(None, "s", "with stress: the stress is removed at this "
+                                                 "time (creep, then recovery)")
 
 
 @dataclass

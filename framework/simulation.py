@@ -50,6 +50,7 @@ from biofilm_ib import timestep
 from biofilm_ib.grid import CHANNEL
 from biofilm_ib.guard import Guard
 from biofilm_ib.ib import SpreadingOperator
+from biofilm_ib.lid import StressLid
 from biofilm_ib.links import LinkGroup, LinkMechanics
 from biofilm_ib.network import Network, link_forces, link_geometry
 from biofilm_ib.observers import TIME_TOLERANCE
@@ -182,6 +183,8 @@ class Simulation:
         self.last_step: StepReport | None = None
         self._weights: tuple[np.ndarray, SpreadingOperator] | None = None
         self._landing: float | None = None
+        #: (step, velocity) of a stress-controlled ceiling's plate over the step under way
+        self._plate: tuple[int, float] | None = None
         self._state_forces: tuple | None = None
         #: a signal that asked the run to stop (``stop_between_steps``), or None
         self.stop_signal: int | None = None
@@ -209,8 +212,19 @@ class Simulation:
 
     # --- the phases ------------------------------------------------------------------------
     def lid(self, t: float) -> float:
-        """Ceiling velocity at ``t`` (m/s)."""
-        return self.spec.lid(t)
+        """Ceiling velocity at ``t`` (m/s).  A stress-controlled ceiling's is the plate's
+        velocity over the last step at the State's time, and over the step under way after
+        it (``StressLid.plate_velocity``, from the flow at the step's start)."""
+        lid = self.spec.lid
+        if not isinstance(lid, StressLid):
+            return lid(t)
+        state = self.state
+        if t <= state.t + TIME_TOLERANCE * self.dt:
+            return 0.0 if state.lid_velocity is None else state.lid_velocity
+        if self._plate is None or self._plate[0] != state.step:
+            u_top = float(np.mean(state.velocity[0][-1]))
+            self._plate = (state.step, lid.plate_velocity(u_top, t))
+        return self._plate[1]
 
     def weights(self, positions: np.ndarray) -> SpreadingOperator:
         """The spreading/interpolation operator at ``positions``, built once per array."""
@@ -357,6 +371,8 @@ class Simulation:
         dt = self.step_size()
         report = self.integrator.step(self, dt)
         state = self.state
+        if isinstance(self.spec.lid, StressLid):
+            state.lid_velocity = self.lid(state.t + dt)
         state.step += 1
         if self._landing is not None:
             state.clock = (self._landing, state.step)

@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from biofilm_ib.errors import ConfigWarning
+from biofilm_ib.lid import OscillatingLid, StressLid
 from biofilm_ib.network import link_geometry
 from biofilm_ib.protocols import member
 
@@ -237,7 +238,10 @@ def _bounds(spec: RunSpec, sim: Simulation) -> tuple[list[float], list[dict[str,
     for i in range(len(starts)):
         # the flow keeps the fastest ceiling speed so far for a while after a slow-down, and
         # the step that ends on a switch already sees the next speed
-        speed = max(abs(spec.lid(t)) for t in starts[: i + 2])
+        if isinstance(spec.lid, OscillatingLid | StressLid):
+            speed = spec.lid.max_speed
+        else:
+            speed = max(abs(spec.lid(t)) for t in starts[: i + 2])
         pieces.append({**shared, "advection": advective_bound(speed, grid.h, fluid.nu,
                                                               fluid.advection)})
     return starts, pieces

@@ -22,6 +22,9 @@ scene:
     U: 1.0e-3         # m/s, constant
     times: null       # or a piecewise-constant schedule: U=null times=[0,3] values=[1e-3,0]
     values: null
+    omega: null       # rad/s: with U, an oscillating ceiling U sin(omega t)
+    stress: null      # Pa: instead of a speed, a stress-controlled ceiling (creep)
+    stress_until: null  # s: the stress removed then (recovery)
   initial_flow: rest
   network:
     d0: 5.0e-6        # m, lattice spacing

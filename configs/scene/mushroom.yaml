@@ -39,6 +39,9 @@ scene:
     U: 1.0e-3
     times: null
     values: null
+    omega: null       # rad/s: with U, an oscillating ceiling U sin(omega t)
+    stress: null      # Pa: instead of a speed, a stress-controlled ceiling (creep)
+    stress_until: null  # s: the stress removed then (recovery)
   initial_flow: rest
   network:
     d0: 8.8e-6        # m: 7173 particles, 66868 links and 1168 anchor links at seed 0

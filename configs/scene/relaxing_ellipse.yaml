@@ -38,6 +38,9 @@ scene:
     U: null
     times: null
     values: null
+    omega: null       # rad/s: with U, an oscillating ceiling U sin(omega t)
+    stress: null      # Pa: instead of a speed, a stress-controlled ceiling (creep)
+    stress_until: null  # s: the stress removed then (recovery)
   initial_flow: rest
   bodies:
     ellipse:

@@ -23,6 +23,9 @@ scene:
     U: 1.0e-3
     times: null
     values: null
+    omega: null       # rad/s: with U, an oscillating ceiling U sin(omega t)
+    stress: null      # Pa: instead of a speed, a stress-controlled ceiling (creep)
+    stress_until: null  # s: the stress removed then (recovery)
   initial_flow: rest
   network:
     d0: 3.5355339059327378e-6   # sqrt(2) h

@@ -39,6 +39,9 @@ scene:
     U: null
     times: [0.0, 3.0]
     values: [1.0e-3, 0.0]  # m/s: moving until t = 3 s, then at rest
+    omega: null       # rad/s: with U, an oscillating ceiling U sin(omega t)
+    stress: null      # Pa: instead of a speed, a stress-controlled ceiling (creep)
+    stress_until: null  # s: the stress removed then (recovery)
   initial_flow: rest
   network:
     d0: 5.0e-6

@@ -14,7 +14,7 @@ from typing import Annotated
 
 import numpy as np
 
-from biofilm_ib.plugin import ConfigError, Doc, Observer, RunContext, Simulation, hookimpl
+from biofilm_ib.plugin import Doc, Observer, RunContext, Simulation, hookimpl
 
 
 class Tip(Observer):
@@ -40,11 +40,8 @@ class Tip(Observer):
         if body is None:
             heights = [initial[net.body == b, -1].max() for b in range(len(net.body_names))]
             index = int(np.argmax(heights))
-        elif body in net.body_names:
-            index = net.body_names.index(body)
         else:
-            raise ConfigError(f"observers.tip.body={body!r}: no such body; the scene has "
-                              f"{', '.join(net.body_names)}")
+            index = net.body_index(body, "observers.tip.body")
         self.body = net.body_names[index]
         members = np.flatnonzero(net.body == index)
         self.tip = members[np.argsort(initial[members, -1])[::-1][:top]]

@@ -1,0 +1,139 @@
+"""``rheometer``: what a shear rheometer reads from a layer sheared between the floor and a
+fluid gap under the moving ceiling (``biofilm_ib.rheology``).
+
+The sample is a body attached to the floor of a channel, periodic along x (``shear_layer``);
+its *strain* is the least-squares slope of its particles' x displacement against their initial
+height over the interior ``band`` of its height (as the network constant was measured,
+``biofilm_ib.calibration.layer_modulus``: free of the anchored base and the loaded top), and
+the *stress* on it is read through the fluid.  The plane-averaged x momentum balance,
+``rho du/dt = d sigma / dz`` (periodic in x: no mean pressure gradient; the network's forces
+are internal), integrated from height z to the ceiling and averaged over the sample's height
+``[0, b]``, gives the mean shear stress in the sample
+
+    sigma_sample = ceiling_shear_stress - dQ/dt,   Q = int_0^H rho u(z) min(z, b) / b dz,
+
+the ceiling's viscous stress less the rate of the momentum between the sample and the ceiling
+(weighted over the sample's height).  ``sample_momentum`` is ``Q`` (Pa s); the analysis
+(``biofilm_ib.rheology``) takes ``dQ/dt`` in Fourier space in oscillation and by finite
+differences in creep.  At low ``omega H^2 / nu`` the
+correction is small; it is what keeps the gap's inertia out of the moduli.
+
+Series on the ``metrics`` time axis: ``sample_strain`` (1) and ``sample_momentum`` (Pa s);
+attributes ``rheometer_body``, ``rheometer_height`` (m) and ``rheometer_particles``, and with an
+oscillating ceiling ``rheometer_omega`` (rad s-1) and ``rheometer_lid_amplitude`` (m s-1); with a
+stress-controlled one (creep) ``rheometer_stress`` (Pa), ``rheometer_stress_until`` (s) and
+``rheometer_rise_time`` (s): the plate's velocity lags the flow by a step
+(``biofilm_ib.lid.StressLid``), so the stress on it rises to the set one with about the time
+constant ``2 dt (H - b) / h``.  Nothing is computed without a network.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+
+from biofilm_ib.plugin import (
+    CHANNEL,
+    ConfigError,
+    Doc,
+    Observer,
+    OscillatingLid,
+    RunContext,
+    Simulation,
+    StressLid,
+    hookimpl,
+)
+
+
+class Rheometer(Observer):
+    """The sample's shear strain (the slope of its particles' x displacement against their
+    initial height, over the interior of the layer) and the weighted fluid momentum that
+    corrects the ceiling's stress for the gap's inertia."""
+
+    name = "rheometer"
+
+    def __init__(self, run: RunContext,
+                 body: Annotated[str | None, Doc("", "the sample (default: the first body "
+                                                     "attached to the floor)")] = None,
+                 band: Annotated[tuple[float, float], Doc("", "the interior of the sample, "
+                                                              "as shares of its height, over "
+                                                              "which its strain is fitted")]
+                 = (0.15, 0.85)):
+        band = tuple(float(v) for v in band)
+        if len(band) != 2 or not 0.0 <= band[0] < band[1] <= 1.0:
+            raise ValueError(f"band={list(band)}: must be two shares 0 <= low < high <= 1 of "
+                             f"the sample's height")
+        sim = run.sim
+        net = sim.network
+        self.active = net is not None
+        self.series_attrs = {}
+        if not self.active:
+            return
+        if sim.grid.kind != CHANNEL:
+            raise ConfigError("observers.rheometer: needs a channel (a floor and a moving "
+                              "ceiling), not a periodic box")
+        if body is None:
+            if not net.attached_bodies:
+                raise ConfigError("observers.rheometer: the scene has no body attached to the "
+                                  "floor (the sample must be held by it)")
+            body = net.attached_bodies[0]
+        index = net.body_index(body, "observers.rheometer.body")
+        self.body = net.body_names[index]
+        members = np.flatnonzero(net.body == index)
+        initial = net.positions
+        z = initial[members, -1]
+        #: the sample's height b (m): its highest particle's initial height above the floor
+        self.height = float(z.max())
+        inside = (z > band[0] * self.height) & (z < band[1] * self.height)
+        if np.count_nonzero(inside) < 2:
+            raise ConfigError(f"observers.rheometer.band={list(band)}: fewer than two "
+                              f"particles of '{self.body}' inside it")
+        self.members = members[inside]
+        zi = z[inside] - z[inside].mean()
+        #: the least-squares slope of x displacement against initial height is weights @ x
+        self.slope_weights = zi / float(zi @ zi)
+        self.initial_slope = float(self.slope_weights @ initial[self.members, 0])
+        grid = sim.grid
+        z = (np.arange(grid.cells[-1]) + 0.5) * grid.h
+        rho = sim.spec.fluid.rho
+        #: Q = sum_k rho u_k min(z_k, b) / b h over the cell-centred rows of u
+        self.weights = rho * np.minimum(z, self.height) / self.height * grid.h
+        self.series_attrs = {
+            "sample_strain": ("1", f"shear strain of '{self.body}': the slope of its particles' "
+                                   f"x displacement against their initial height"),
+            "sample_momentum": ("Pa s", "fluid x momentum per floor area, weighted by "
+                                        "min(z, b) / b (its rate corrects the ceiling's "
+                                        "stress for the gap's inertia)")}
+
+    def series(self, sim: Simulation) -> dict[str, float]:
+        if not self.active:
+            return {}
+        x = sim.state.positions[self.members, 0]
+        strain = float(self.slope_weights @ x) - self.initial_slope
+        u = sim.state.velocity[0]
+        profile = u.mean(axis=tuple(range(1, u.ndim)))  # axis 0 is z: over x (and y)
+        return {"sample_strain": strain,
+                "sample_momentum": float(profile @ self.weights)}
+
+    def attributes(self, sim: Simulation) -> dict:
+        if not self.active:
+            return {}
+        out = {"rheometer_body": self.body, "rheometer_height": self.height,
+               "rheometer_particles": int(self.members.size)}
+        if isinstance(sim.spec.lid, OscillatingLid):
+            out["rheometer_omega"] = sim.spec.lid.omega
+            out["rheometer_lid_amplitude"] = sim.spec.lid.amplitude
+        if isinstance(sim.spec.lid, StressLid):
+            lid = sim.spec.lid
+            out["rheometer_stress"] = lid.stress.values[0]
+            if len(lid.stress.times) > 1:
+                out["rheometer_stress_until"] = lid.stress.times[1]
+            # the lagged plate reaches its stress like a plate of this time constant
+            out["rheometer_rise_time"] = 2.0 * sim.dt * (lid.H - self.height) / lid.h
+        return out
+
+
+@hookimpl
+def biofilm_ib_observers():
+    return {"rheometer": Rheometer}

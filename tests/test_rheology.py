@@ -1,0 +1,158 @@
+"""The virtual rheometer in oscillatory shear (``biofilm_ib.rheology``): the fit is exact on
+synthetic series, and a network layer sheared by an oscillating ceiling has the storage and
+loss moduli of its law's continuum closed form (``biofilm_ib.reference``).
+
+In oscillation the sample is ``shear_layer``'s layer on an unperturbed hexagonal lattice
+(``perturbation=0``: it deforms affinely, so the continuum form applies; the perturbed lattice
+adds the dissipation of its non-affine relaxation: G'' = 0.064 Pa against the water's 0.006 at
+1 Hz, measured).  Tolerances: the metrics are sampled
+every 24 ms, and the moduli carry the ceiling's O(omega dt) phase error (omega dt <= 0.08
+here, a few per cent) and the lattice's seepage (the fluid's mean velocity inside the layer
+differs from the particles' by about 2 % of the strain rate at low frequency), so 10 % on G'
+(the issue's bound) and on G'' where the fluid's or the link's part is at least 5 % of G'.
+
+In creep the sample is ``shear_layer``'s own (perturbed, calibrated) layer: the unperturbed
+lattice's straight rows let it creep back slowly under a constant stress (by 15 % over 4 s
+at 1 Pa), the perturbed one holds its strain.  The ceiling is a plate whose velocity lags the
+flow by a step, so the stress on the sample rises to the set one over a few rise times
+``2 dt (H - b) / h`` (26-59 ms here); the closed form's step response is compared after
+that rise, and the response to the measured stress history (``superposed``) once it has risen.
+Measured: within 3.3 % (10 % allowed: the calibrated modulus itself is 2 % off on this
+lattice, and the momentum correction's finite difference of 24 ms samples).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import biofilm_ib
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.lid import OscillatingLid
+from biofilm_ib.reference import jeffreys_complex_modulus, jeffreys_compliance
+from biofilm_ib.rheology import creep_compliance, oscillatory_moduli, phasor, superposed
+
+MU = 998.3 * 1.004e-6  # Pa s, shear_layer's water
+BASE = ["scene=shear_layer", "observers.figure=false", "observers.snapshots=false",
+        "observers.progress=false", "+observers=rheometer", "scene.network.perturbation=0",
+        "dt=auto"]
+
+
+def oscillate(omega: float, cycles: int, *overrides: str, U: float = 6e-4) -> xr.Dataset:
+    cfg = biofilm_ib.compose([*BASE, f"scene.lid.U={U}", f"scene.lid.omega={omega}",
+                              f"duration={cycles * 2 * np.pi / omega}", *overrides])
+    return biofilm_ib.run(cfg, progress=False)
+
+
+def test_phasor_is_exact_on_a_sinusoid_with_offset_and_drift():
+    omega = 3.0
+    t = np.linspace(0.0, 4 * np.pi / omega, 97)
+    x = 0.3 + 0.05 * t + 2.0 * np.sin(omega * t) - 0.7 * np.cos(omega * t)
+    # x = Re(X exp(i omega t)) + a + b t with X = -0.7 - 2i
+    assert phasor(t, x, omega) == pytest.approx(-0.7 - 2.0j, abs=1e-12)
+
+
+def test_oscillating_lid_starts_at_rest_and_bounds_its_speed():
+    lid = OscillatingLid(amplitude=2e-3, omega=10.0)
+    assert lid(0.0) == 0.0 and lid(-1.0) == 0.0
+    assert lid(np.pi / 20) == pytest.approx(2e-3)
+    assert lid.max_speed == 2e-3 and lid.times == (0.0,)
+
+
+def test_oscillating_lid_needs_a_speed_amplitude_and_no_schedule():
+    with pytest.raises(ConfigError, match="scene.lid.omega"):
+        biofilm_ib.run(biofilm_ib.compose(["scene=streamer", "scene.lid.omega=3"]))
+    with pytest.raises(ConfigError, match="scene.lid.omega"):
+        biofilm_ib.run(biofilm_ib.compose(["scene=shear_layer", "scene.lid.omega=-3"]))
+
+
+def test_rheometer_needs_a_channel_and_a_sample():
+    with pytest.raises(ConfigError, match="observers.rheometer.body='nope'"):
+        biofilm_ib.run(biofilm_ib.compose([*BASE, "+observers.rheometer.body=nope"]))
+
+
+def test_hookean_layer_has_the_calibrated_modulus_and_the_waters_loss():
+    """G* = G + i omega mu: at omega = 62.8 rad/s the water's part is 6 % of G = 1 Pa."""
+    omega = 20 * np.pi
+    moduli = oscillate(omega, 3, "spring.G=1")
+    expected = jeffreys_complex_modulus(omega, 1.0, mu=MU)
+    assert moduli_of(moduli).storage == pytest.approx(expected.real, rel=0.10)
+    assert moduli_of(moduli).loss == pytest.approx(expected.imag, rel=0.10)
+
+
+def test_maxwell_layer_crosses_over_at_omega_lambda_one():
+    """A Maxwell link (viscosity 0, lambda = 50 ms) at omega = 1 / lambda: G' = G / 2 and
+    G'' = G / 2 + omega mu; on either side the loss or the storage dominates."""
+    law = ["spring=jeffreys", "spring.G=1", "spring.viscosity=0", "spring.relaxation_time=0.05"]
+    for omega, cycles in ((20.0, 3), (4.0, 3), (100.0, 3)):
+        m = moduli_of(oscillate(omega, cycles, *law))
+        expected = jeffreys_complex_modulus(omega, 1.0, 0.0, 0.05, MU)
+        assert m.storage == pytest.approx(expected.real, rel=0.10), omega
+        assert m.loss == pytest.approx(expected.imag, rel=0.10), omega
+
+
+def creep(stress: float, duration: float, *overrides: str, until: float | None = None):
+    extra = [] if until is None else [f"scene.lid.stress_until={until}"]
+    cfg = biofilm_ib.compose(["scene=shear_layer", "observers.figure=false",
+                              "observers.snapshots=false", "observers.progress=false",
+                              "+observers=rheometer", "dt=auto", "scene.lid.U=null",
+                              f"scene.lid.stress={stress}", f"duration={duration}", *extra,
+                              *overrides])
+    return creep_compliance(biofilm_ib.run(cfg, progress=False))
+
+
+def test_stress_controlled_ceiling_takes_no_speed():
+    with pytest.raises(ConfigError, match="scene.lid.stress"):
+        biofilm_ib.run(biofilm_ib.compose(["scene=shear_layer", "scene.lid.stress=0.01"]))
+    with pytest.raises(ConfigError, match="scene.lid.stress_until"):
+        biofilm_ib.run(biofilm_ib.compose(["scene=shear_layer", "scene.lid.U=null",
+                                           "scene.lid.stress_until=1"]))
+
+
+def _after_rise(c, start: float | None = None) -> np.ndarray:
+    return c.time > (start or 0.0) + 5 * c.rise_time
+
+
+def test_maxwell_creep_and_recovery_follow_the_closed_form():
+    """G = 1 Pa, lambda = 0.5 s, sigma0 = 10 mPa for 1 s: J = 1/G + t/(G lambda) (with the
+    water's dashpot) while loaded, and after the stress is removed the elastic 1/G comes back,
+    a third of the strain, leaving the flow t1/(G lambda)."""
+    G, lam, t1 = 1.0, 0.5, 1.0
+    c = creep(0.01, 1.5, "spring=jeffreys", f"spring.G={G}", "spring.viscosity=0",
+              f"spring.relaxation_time={lam}", until=t1)
+
+    def J(t):
+        return jeffreys_compliance(t, G, 0.0, lam, MU)
+
+    step = J(c.time) - np.where(c.time > t1, J(np.maximum(c.time - t1, 0.0)), 0.0)
+    loaded = _after_rise(c) & (c.time <= t1)
+    assert c.compliance[loaded] == pytest.approx(step[loaded], rel=0.10)
+    unloaded = _after_rise(c, t1)
+    assert c.compliance[unloaded] == pytest.approx(step[unloaded], rel=0.10)
+    risen = c.time > c.rise_time  # the 7 ms samples resolve the stress's rise coarsely
+    assert c.compliance[risen] == pytest.approx(
+        (superposed(c.time, c.stress, J) / c.sigma0)[risen], rel=0.10)
+    assert c.recovered == pytest.approx(1.0 / (1.0 + t1 / lam), rel=0.10)
+
+
+def test_kelvin_voigt_creep_is_retarded_by_its_dashpot():
+    """G = 1 Pa, viscosity 50 mPa s, no relaxation: J = (1 - exp(-t G / eta)) / G with
+    eta = 50 mPa s + the water's; ``implicit`` takes the stiff dashpot at the flow's step."""
+    G, eta = 1.0, 0.05
+    c = creep(0.01, 0.6, "spring=jeffreys", f"spring.G={G}", f"spring.viscosity={eta}",
+              "spring.relaxation_time=1e12", "integrator=implicit")
+
+    def J(t):
+        return jeffreys_compliance(t, G, eta, np.inf, MU)
+
+    late = _after_rise(c)
+    assert c.compliance[late] == pytest.approx(J(c.time[late]), rel=0.10)
+    risen = c.time > c.rise_time
+    assert c.compliance[risen] == pytest.approx(
+        (superposed(c.time, c.stress, J) / c.sigma0)[risen], rel=0.10)
+
+
+def moduli_of(ds: xr.Dataset):
+    assert ds.attrs["rheometer_omega"] > 0
+    return oscillatory_moduli(ds)
