@@ -39,6 +39,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from biofilm_ib import api, checkpoint, sweeps
+from biofilm_ib.collect import override_strings
 from biofilm_ib.errors import ConfigError, ConfigWarning, OutputError
 from biofilm_ib.registry import default_registry
 from biofilm_ib.simulation import PREEMPTION_SIGNALS
@@ -213,7 +214,7 @@ def _job_failed(hc, outdir: Path, exc: BaseException) -> None:
     """A sweep job's failure: ``error.txt`` and one line; the sweep goes on."""
     status, kind = failure(type(exc).__name__)
     where = _record_failure(outdir, exc)
-    overrides = " ".join(hc.overrides.task)
+    overrides = " ".join(override_strings(hc.overrides.task))
     message = getattr(exc, "detail", None) or str(exc)
     message = message.strip().splitlines()[0] if message.strip() else type(exc).__name__
     kept = getattr(exc, "kept_checkpoint", None)

@@ -70,17 +70,24 @@ RUN_ATTRIBUTES = {
 TIME_STEP = ("time_step", "time_step_start", "time_step_bound")
 
 
+def override_strings(overrides) -> list[str]:
+    """A list of overrides as written (a ``ListConfig`` from Hydra's files), interpolations
+    left unresolved: ``duration=${lid_periods:3}`` stays itself, it is not resolved against
+    the file it was read from."""
+    return [str(o) for o in OmegaConf.to_container(overrides, resolve=False)]
+
+
 def jobs_of(sweep_dir: Path) -> tuple[dict[int, list[str]], list[str]]:
     """Job number -> overrides, for every job the sweep should have; and the swept keys."""
     found = {}
     for child in sweep_dir.iterdir():
         overrides = child / ".hydra" / "overrides.yaml"
         if child.is_dir() and child.name.isdigit() and overrides.exists():
-            found[int(child.name)] = [str(o) for o in OmegaConf.load(overrides)]
+            found[int(child.name)] = override_strings(OmegaConf.load(overrides))
     multirun = sweep_dir / "multirun.yaml"
     if multirun.exists():
         hydra_cfg = OmegaConf.load(multirun).hydra
-        task = [str(o) for o in hydra_cfg.overrides.task]
+        task = override_strings(hydra_cfg.overrides.task)
         params = hydra_cfg.sweeper.params
         params = OmegaConf.to_container(params, resolve=False) if params is not None else {}
         expected = sweeps.expand(task, params)
@@ -169,7 +176,7 @@ def jobs_status(sweep_dir: str | os.PathLike) -> dict[int, Verdict]:
     return {number: verdict(sweep_dir / str(number)) for number in jobs}
 
 
-def _load(job_dir: Path) -> tuple[Verdict, xr.Dataset | None]:
+def load_job(job_dir: Path) -> tuple[Verdict, xr.Dataset | None]:
     """The verdict of one job and its result (read once), if it has a readable one that the
     verdict keeps (not beside the error of a later failed attempt)."""
     ds = _read(job_dir / RESULT_NAME)
@@ -299,7 +306,7 @@ def collect(path: str | os.PathLike, times: np.ndarray | None = None) -> xr.Data
     jobs, keys = jobs_of(sweep_dir)
     runs, statuses, errors, parts, events = [], [], [], [], []
     for number, _overrides in jobs.items():
-        found, ds = _load(sweep_dir / str(number))
+        found, ds = load_job(sweep_dir / str(number))
         runs.append(number)
         statuses.append(found.status)
         errors.append(found.error if found.status == FAILED else "")

@@ -38,6 +38,21 @@ CHOSEN = tuple(name for name, f in FAMILIES.items() if f.placement == CHOICE)
 DEFAULT_BODY = "lattice"
 
 
+def lid_periods(n: float, *, _root_: DictConfig) -> float:
+    """``${lid_periods:N}`` (s): N periods of the oscillating ceiling, ``2 pi N / omega``, so
+    that a frequency sweep (``biofilm-ib-rheology``) runs every frequency for as many cycles:
+    ``duration='${lid_periods:3}' scene.lid.omega=4,20,100``."""
+    omega = _root_.scene.lid.get("omega")
+    if omega is None or not float(omega) > 0:
+        raise ConfigError(f"duration=${{lid_periods:{n}}}: needs an oscillating ceiling, "
+                          f"scene.lid.omega > 0 (rad/s), got {omega}")
+    return float(n) * 2.0 * math.pi / float(omega)
+
+
+if not OmegaConf.has_resolver("lid_periods"):
+    OmegaConf.register_new_resolver("lid_periods", lid_periods)
+
+
 @dataclass(frozen=True)
 class PluginChoice:
     """A chosen implementation and its typed keyword settings."""

@@ -218,6 +218,13 @@ OPTIONAL: dict[str, dict[str, OptionalMember]] = {
                                       "spring_coefficient"),
         "shear_modulus": OptionalMember(None, "the network's shear modulus G (Pa), logged and "
                                         "recorded as spring_shear_modulus"),
+        "complex_modulus": OptionalMember(None, "complex_modulus(omega) -> G* (Pa): the "
+                                          "continuum model of a network of these links at "
+                                          "angular frequencies omega (rad s-1), without the "
+                                          "fluid, written with 1j * omega so that a complex "
+                                          "omega continues it; biofilm-ib-rheology draws it "
+                                          "(and the creep it implies) beside what it "
+                                          "measures; None: no model"),
     },
     "integrator": {
         "stiff_step_factor": OptionalMember(1.0, "its largest stable step on stiff links "

@@ -200,9 +200,10 @@ def jeffreys_complex_modulus(omega: np.ndarray | float, G: float, viscosity: flo
     + omega (viscosity + mu)`` with ``w = omega lambda`` (Ferry, Viscoelastic Properties of
     Polymers, 3rd ed., ch. 3).  ``relaxation_time = inf`` is the Kelvin-Voigt solid
     ``G + i omega (viscosity + mu)``; with ``viscosity = 0`` too, a Hookean network in water.
-    ``omega`` in rad/s.
+    ``omega`` in rad/s; a complex ``omega`` gives the analytic continuation (``-i s``: the
+    Laplace domain).
     """
-    omega = np.asarray(omega, dtype=float)
+    omega = np.asarray(omega)
     dashpot = 1j * omega * (viscosity + mu)
     if np.isinf(relaxation_time):
         return G + dashpot

@@ -26,10 +26,23 @@ closed form.
 
 from __future__ import annotations
 
+import math
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
+
+from biofilm_ib import api
+from biofilm_ib.cf import time_axis
+from biofilm_ib.collect import COMPLETE, jobs_of, load_job
+from biofilm_ib.config import resolve
+from biofilm_ib.errors import ConfigError
+from biofilm_ib.protocols import member
+from biofilm_ib.registry import default_registry
+from biofilm_ib.sweeps import values
 
 
 @dataclass(frozen=True)
@@ -139,3 +152,374 @@ def superposed(t: np.ndarray, stress: np.ndarray, compliance) -> np.ndarray:
     lag = t[:, None] - t[None, :]
     response = np.where(lag >= 0.0, compliance(np.maximum(lag, 0.0)), 0.0)
     return response @ steps
+
+
+# --- the continuum model of a law ------------------------------------------------------------
+#: Gaver-Stehfest terms: 14 keeps double precision's round-off below 1e-4 on smooth creep curves
+STEHFEST_TERMS = 14
+
+
+def _stehfest_weights(n: int) -> np.ndarray:
+    half = n // 2
+    weights = np.zeros(n)
+    for k in range(1, n + 1):
+        total = 0.0
+        for j in range((k + 1) // 2, min(k, half) + 1):
+            total += (j**half * math.factorial(2 * j)
+                      / (math.factorial(half - j) * math.factorial(j) * math.factorial(j - 1)
+                         * math.factorial(k - j) * math.factorial(2 * j - k)))
+        weights[k - 1] = (-1) ** (k + half) * total
+    return weights
+
+
+def model_compliance(modulus: Callable[[np.ndarray], np.ndarray], t: np.ndarray,
+                     mu: float = 0.0) -> np.ndarray:
+    """Creep compliance ``J(t)`` (1/Pa) of the continuum material whose complex modulus
+    (without the fluid) is ``modulus(omega)`` (Pa), in a fluid of viscosity ``mu`` (Pa s).
+
+    With ``i omega = s``, ``s G~(s) = modulus(-i s) + s mu`` is the Laplace transform of the
+    stress per unit strain rate history, and the compliance's transform is
+    ``J~(s) = 1 / (s * s G~(s))``, inverted here by the Gaver-Stehfest formula (Stehfest 1970,
+    Comm. ACM 13, 47).  ``modulus`` must accept complex frequencies: written with
+    ``1j * omega``, its analytic continuation is the model's own."""
+    t = np.asarray(t, dtype=float)
+    out = np.zeros_like(t)
+    positive = t > 0
+    tp = t[positive]
+    ln2 = math.log(2.0)
+    for k, weight in enumerate(_stehfest_weights(STEHFEST_TERMS), start=1):
+        s = k * ln2 / tp
+        stiffness = np.asarray(modulus(-1j * s), dtype=complex).real + s * mu  # s G~(s)
+        out[positive] += weight / (s * stiffness)
+    out[positive] *= ln2 / tp
+    return out
+
+
+# --- biofilm-ib-rheology: a test as a sweep, gathered and drawn ------------------------------
+OSCILLATION, CREEP = "oscillation", "creep"
+#: the file ``gather`` writes into the sweep folder, and its figure
+RHEOLOGY_NAME, FIGURE_NAME = "rheology.nc", "rheology.png"
+#: what every rheometer run adds to the user's overrides
+INSTRUMENT = ["+observers=rheometer", "observers.figure=false", "observers.snapshots=false",
+              "observers.progress=false"]
+
+
+def rheometer_overrides(kind: str, overrides: list[str], omega: list[float] | None = None,
+                   cycles: int = 3, stress: float | None = None, until: float | None = None,
+                   duration: float | None = None) -> list[str]:
+    """The overrides of a rheometer test as one Hydra sweep: ``shear_layer`` unless the user
+    names a scene, the ``rheometer`` observer, and the ceiling of the test (a frequency sweep
+    of ``cycles`` periods each, or a stress applied until ``until`` in a run of ``duration``)."""
+    keys = {o.split("=", 1)[0].lstrip("+~") for o in overrides}
+    out = [] if "scene" in keys else ["scene=shear_layer"]
+    out += [o for o in INSTRUMENT if o.split("=", 1)[0].lstrip("+") not in keys]
+    if kind == OSCILLATION:
+        if not omega or any(not w > 0 for w in omega):
+            raise ConfigError(f"--omega {omega}: give one or more angular frequencies > 0 "
+                              f"(rad/s), comma-separated")
+        if cycles < 2:
+            raise ConfigError(f"--cycles {cycles}: needs at least 2 (the first is the "
+                              f"start-up, skipped)")
+        out += [f"scene.lid.omega={','.join(f'{w:g}' for w in omega)}",
+                f"duration=${{lid_periods:{cycles}}}"]
+    elif kind == CREEP:
+        if stress is None or duration is None or not duration > 0:
+            raise ConfigError("creep: give --stress (Pa) and --duration (s) > 0")
+        out += ["scene.lid.U=null", "scene.lid.times=null", "scene.lid.values=null",
+                f"scene.lid.stress={stress:g}", f"duration={duration:g}"]
+        if until is not None:
+            if not 0 < until < duration:
+                raise ConfigError(f"--until {until}: must lie inside the run, 0 < until < "
+                                  f"--duration {duration}")
+            out.append(f"scene.lid.stress_until={until:g}")
+    else:
+        raise ConfigError(f"{kind}: the tests are {OSCILLATION} and {CREEP}")
+    return out + list(overrides)
+
+
+def _law_and_fluid(overrides: list[str]):
+    """The sample's spring law (built from the job's overrides) and the fluid's viscosity."""
+    registry = default_registry()
+    spec = resolve(api.compose(overrides), registry)
+    attached = [b for b in spec.bodies if b.body.attached] or list(spec.bodies)
+    sample = attached[0]
+    law = registry.build("spring", sample.spring, spec.grid.dim, sample.body.network)
+    return sample.spring.name, law, spec.fluid.rho * spec.fluid.nu
+
+
+def _model(law) -> Callable[[np.ndarray], np.ndarray] | None:
+    return member(law, "spring", "complex_modulus")
+
+
+def gather(sweep_dir: str | os.PathLike) -> xr.Dataset:
+    """One Dataset of a rheometer sweep folder: the moduli over ``frequency`` (oscillation) or
+    the compliance over ``time`` (creep), with the law's continuum model beside them, the
+    swept settings as coordinates and every run's ``status``; failed runs are NaN."""
+    sweep_dir = Path(sweep_dir)
+    jobs, keys = jobs_of(sweep_dir)
+    rows, series, failures = [], [], []
+    for number, overrides in jobs.items():
+        found, ds = load_job(sweep_dir / str(number))
+        row = {"run": number, "status": found.status, "overrides": overrides}
+        if found.status != COMPLETE or ds is None:
+            failures.append(f"run {number} ({' '.join(overrides)}): {found.status}"
+                            + (f": {found.error}" if found.error else ""))
+            rows.append(row)
+            series.append(None)
+            continue
+        name, law, mu = _law_and_fluid(overrides)
+        row.update(law=name, mu=mu, model=_model(law))
+        rows.append(row)
+        series.append(ds)
+    kinds = {OSCILLATION if "rheometer_omega" in ds.attrs else CREEP
+             for ds in series if ds is not None}
+    if not kinds:
+        raise ConfigError(f"{sweep_dir}: no complete rheometer run; " + " | ".join(failures))
+    if len(kinds) > 1:
+        raise ConfigError(f"{sweep_dir}: mixes oscillation and creep runs")
+    kind = kinds.pop()
+    build = _oscillation_dataset if kind == OSCILLATION else _creep_dataset
+    out = build(rows, series)
+    for key in keys:
+        if key in ("scene.lid.omega",):
+            continue
+        out = out.assign_coords({key: ("run", [values(r["overrides"]).get(key) for r in rows])})
+    out["status"] = ("run", [r["status"] for r in rows])
+    out.attrs.update(biofilm_ib_file="rheology", test=kind, Conventions="CF-1.12",
+                     failures="\n".join(failures))
+    if kind == OSCILLATION and list(keys) in ([], ["scene.lid.omega"]):
+        out = out.swap_dims(run="frequency")
+    return out
+
+
+def _oscillation_dataset(rows: list[dict], series: list[xr.Dataset | None]) -> xr.Dataset:
+    n = len(rows)
+    names = ("frequency", "storage_modulus", "loss_modulus", "strain_amplitude",
+             "stress_amplitude", "model_storage_modulus", "model_loss_modulus",
+             "fluid_loss_modulus")
+    data = {k: np.full(n, np.nan) for k in names}
+    for i, (row, ds) in enumerate(zip(rows, series, strict=True)):
+        if ds is None:
+            data["frequency"][i] = values_omega(row["overrides"])
+            continue
+        m = oscillatory_moduli(ds)
+        data["frequency"][i] = m.omega
+        data["storage_modulus"][i], data["loss_modulus"][i] = m.storage, m.loss
+        data["strain_amplitude"][i], data["stress_amplitude"][i] = (m.strain_amplitude,
+                                                                   m.stress_amplitude)
+        data["fluid_loss_modulus"][i] = m.omega * row["mu"]
+        if row["model"] is not None:
+            model = complex(np.asarray(row["model"](np.array([m.omega])))[0])
+            data["model_storage_modulus"][i] = model.real
+            data["model_loss_modulus"][i] = model.imag + m.omega * row["mu"]
+    attrs = {
+        "frequency": ("rad s-1", "angular frequency of the oscillating ceiling"),
+        "storage_modulus": ("Pa", "storage modulus G' of the sample, water included"),
+        "loss_modulus": ("Pa", "loss modulus G'' of the sample, water included"),
+        "strain_amplitude": ("1", "amplitude of the sample's shear strain"),
+        "stress_amplitude": ("Pa", "amplitude of the shear stress on the sample"),
+        "model_storage_modulus": ("Pa", "G' of the law's continuum model (NaN: none)"),
+        "model_loss_modulus": ("Pa", "G'' of the law's continuum model plus the water's"),
+        "fluid_loss_modulus": ("Pa", "the water's own loss modulus, omega mu"),
+    }
+    out = xr.Dataset({k: ("run", v, {"units": attrs[k][0], "long_name": attrs[k][1]})
+                      for k, v in data.items() if k != "frequency"},
+                     coords={"run": np.array([r["run"] for r in rows]),
+                             "frequency": ("run", data["frequency"],
+                                           {"units": attrs["frequency"][0],
+                                            "long_name": attrs["frequency"][1]})})
+    out.attrs["law"] = ", ".join(sorted({r["law"] for r in rows if "law" in r}))
+    modelled = [r for r in rows if r.get("model") is not None]
+    measured = data["frequency"][np.isfinite(data["frequency"])]
+    if modelled and measured.size:
+        # the model as a curve, for the figure: of the first run's law
+        w = np.geomspace(measured.min() / 3, measured.max() * 3, 61)
+        model = np.asarray(modelled[0]["model"](w), dtype=complex)
+        curve = {"units": "rad s-1", "long_name": "angular frequency of the model's curve"}
+        out = out.assign_coords(model_frequency=("model_frequency", w, curve))
+        out["model_storage_curve"] = ("model_frequency", model.real, {
+            "units": "Pa", "long_name": f"G' of the continuum model of run "
+                                        f"{modelled[0]['run']}'s law"})
+        out["model_loss_curve"] = ("model_frequency", model.imag + w * modelled[0]["mu"], {
+            "units": "Pa", "long_name": "G'' of that model plus the water's"})
+    return out
+
+
+def values_omega(overrides: list[str]) -> float:
+    """The frequency a job's overrides set (rad/s), NaN if none."""
+    return float(values(overrides).get("scene.lid.omega", np.nan))
+
+
+def _creep_dataset(rows: list[dict], series: list[xr.Dataset | None]) -> xr.Dataset:
+    first = next(ds for ds in series if ds is not None)
+    t = first["time"].values
+    names = ("compliance", "stress", "model_compliance", "model_superposed")
+    data = {k: np.full((len(rows), t.size), np.nan) for k in names}
+    recovered = np.full(len(rows), np.nan)
+    sigma0 = until = rise = np.nan
+    for i, (row, ds) in enumerate(zip(rows, series, strict=True)):
+        if ds is None:
+            continue
+        c = creep_compliance(ds)
+        sigma0, rise = c.sigma0, c.rise_time
+        until = np.nan if c.until is None else c.until
+        data["compliance"][i] = np.interp(t, c.time, c.compliance, right=np.nan)
+        data["stress"][i] = np.interp(t, c.time, c.stress, right=np.nan)
+        recovered[i] = np.nan if c.recovered is None else c.recovered
+        if row["model"] is not None:
+            def J(times, model=row["model"], mu=row["mu"]):
+                return model_compliance(model, times, mu)
+            step = J(t)
+            if c.until is not None:
+                step = step - np.where(t > c.until, J(np.maximum(t - c.until, 0.0)), 0.0)
+            data["model_compliance"][i] = step
+            data["model_superposed"][i] = np.interp(
+                t, c.time, superposed(c.time, c.stress, J) / c.sigma0, right=np.nan)
+    attrs = {
+        "compliance": ("Pa-1", "creep compliance J = gamma / sigma0 of the sample"),
+        "stress": ("Pa", "shear stress on the sample (the ceiling's less the gap's inertia)"),
+        "model_compliance": ("Pa-1", "J of the law's continuum model in water under the set "
+                                     "stress (NaN: no model)"),
+        "model_superposed": ("Pa-1", "J of the law's continuum model under the measured "
+                                     "stress history"),
+    }
+    out = xr.Dataset({k: (("run", "time"), v, {"units": attrs[k][0], "long_name": attrs[k][1]})
+                      for k, v in data.items()},
+                     coords={"run": np.array([r["run"] for r in rows]),
+                             "time": ("time", t, time_axis("time since the stress was set"))})
+    out["recovered_fraction"] = ("run", recovered, {
+        "units": "1", "long_name": "share of the strain at stress_until recovered by the end"})
+    out.attrs.update(stress=sigma0, stress_until=until, rise_time=rise,
+                     law=", ".join(sorted({r["law"] for r in rows if "law" in r})))
+    return out
+
+
+def figure(ds: xr.Dataset):
+    """The figure a rheologist expects of a gathered test: log-log G' and G'' against omega
+    (oscillation), or J(t) on linear axes (creep), each with the law's continuum model beside
+    the simulated points.  A ``matplotlib.figure.Figure``; nothing is drawn to disk."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.4), dpi=120, layout="constrained")
+    ax = fig.add_subplot()
+    law = ds.attrs.get("law", "")
+    if ds.attrs.get("test") == OSCILLATION:
+        w = ds["frequency"].values
+        order = np.argsort(w)
+        ax.loglog(w[order], ds["storage_modulus"].values[order], "o", color="C0",
+                  label="G' simulated")
+        ax.loglog(w[order], ds["loss_modulus"].values[order], "s", mfc="none", color="C3",
+                  label="G'' simulated")
+        if "model_storage_curve" in ds:
+            wm = ds["model_frequency"].values
+            storage = ds["model_storage_curve"].values
+            ax.loglog(wm[storage > 0], storage[storage > 0], "-", color="C0",
+                      label="G' continuum model")
+            ax.loglog(wm, ds["model_loss_curve"].values, "--", color="C3",
+                      label="G'' model + water")
+        ax.loglog(w[order], ds["fluid_loss_modulus"].values[order], ":", color="0.4",
+                  label="water alone, omega mu")
+        ax.set_xlabel("angular frequency omega (rad/s)")
+        ax.set_ylabel("modulus (Pa)")
+        ax.set_title(f"Oscillatory shear: {law}")
+    else:
+        t = ds["time"].values
+        for i in range(ds.sizes["run"]):
+            J = ds["compliance"].values[i]
+            line, = ax.plot(t, J, "-", lw=2, label=f"run {int(ds.run[i])} simulated")
+            if np.isfinite(ds["model_compliance"].values[i]).any():
+                ax.plot(t, ds["model_compliance"].values[i], "--", color=line.get_color(),
+                        label="continuum model, step stress")
+                ax.plot(t, ds["model_superposed"].values[i], ":", color="k",
+                        label="model, measured stress")
+        until = ds.attrs.get("stress_until")
+        if until is not None and np.isfinite(until):
+            ax.axvline(until, color="0.6", lw=0.8)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("compliance J (1/Pa)")
+        ax.set_title(f"Creep at {ds.attrs.get('stress', np.nan):g} Pa: {law}")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of ``biofilm-ib-rheology``."""
+    import argparse
+    import subprocess
+    import sys
+
+    import matplotlib
+
+    from biofilm_ib.output import write_atomic
+
+    parser = argparse.ArgumentParser(
+        prog="biofilm-ib-rheology",
+        description="A virtual rheometer: a frequency sweep (oscillation) or a creep test "
+                    "(creep) of a biofilm sample, run as one Hydra sweep (any launcher: "
+                    "hydra/launcher=...), gathered into DIR/rheology.nc and drawn in "
+                    "DIR/rheology.png; 'gather DIR' redoes the last two for a sweep folder.")
+    parser.add_argument("test", choices=[OSCILLATION, CREEP, "gather"])
+    parser.add_argument("overrides", nargs="*", help="config overrides (the law: spring=...; "
+                        "a sweep: key=a,b), or the sweep folder for 'gather'")
+    parser.add_argument("--dir", help="the sweep folder (default rheology-TEST)")
+    parser.add_argument("--omega", default="4,20,100",
+                        help="oscillation: angular frequencies, rad/s (default 4,20,100)")
+    parser.add_argument("--cycles", type=int, default=3,
+                        help="oscillation: periods per frequency, the first skipped (3)")
+    parser.add_argument("--stress", type=float, help="creep: shear stress on the ceiling (Pa)")
+    parser.add_argument("--until", type=float, help="creep: the stress is removed then (s)")
+    parser.add_argument("--duration", type=float, help="creep: the run's length (s)")
+    args = parser.parse_intermixed_args(argv)
+    program = "biofilm-ib-rheology"
+    try:
+        status = 0
+        if args.test == "gather":
+            if len(args.overrides) != 1:
+                raise ConfigError("gather: give the sweep folder, one")
+            sweep_dir = Path(args.overrides[0])
+        else:
+            omega = [float(w) for w in args.omega.split(",")] if args.omega else None
+            overrides = rheometer_overrides(args.test, args.overrides, omega, args.cycles,
+                                            args.stress, args.until, args.duration)
+            sweep_dir = Path(args.dir or f"rheology-{args.test}")
+            command = [str(Path(sys.executable).with_name("biofilm-ib")), "--multirun",
+                       *overrides, f"hydra.sweep.dir={sweep_dir}"]
+            if not Path(command[0]).exists():
+                command[:1] = [sys.executable, "-c", "from biofilm_ib.cli import main; main()"]
+            status = subprocess.run(command, check=False).returncode
+            if status and not (sweep_dir / "multirun.yaml").exists():
+                sys.exit(status)  # refused before any run (one line from biofilm-ib)
+        ds = gather(sweep_dir)
+        path = write_atomic(ds, sweep_dir / RHEOLOGY_NAME, "rheology")
+        matplotlib.use("Agg")
+        figure(ds).savefig(sweep_dir / FIGURE_NAME)
+    except (ConfigError, ValueError) as exc:
+        print(f"{program}: {exc}", file=sys.stderr)
+        sys.exit(2)
+    if ds.attrs.get("failures"):
+        for line in ds.attrs["failures"].splitlines():
+            print(f"{program}: failed: {line}", file=sys.stderr)
+    _report(ds, path, sweep_dir / FIGURE_NAME)
+    if status or ds.attrs.get("failures"):
+        sys.exit(status or 1)  # biofilm-ib's status for the worst failure (3: unstable)
+
+
+def _report(ds: xr.Dataset, path: Path, figure_path: Path) -> None:
+    """A short table of the gathered test on standard output."""
+    if ds.attrs.get("test") == OSCILLATION:
+        print(f"{'omega (rad/s)':>14} {'G_prime (Pa)':>13} {'G_second (Pa)':>14} "
+              f"{'model G_prime':>14} {'model G_second':>15} {'strain':>8}")
+        w = ds["frequency"].values
+        for i in np.argsort(w):
+            cells = [ds[k].values[i] for k in ("storage_modulus", "loss_modulus",
+                                               "model_storage_modulus", "model_loss_modulus",
+                                               "strain_amplitude")]
+            print(f"{w[i]:14.4g} {cells[0]:13.4g} {cells[1]:14.4g} {cells[2]:14.4g} "
+                  f"{cells[3]:15.4g} {cells[4]:8.3g}")
+    else:
+        for i in range(ds.sizes["run"]):
+            J = ds["compliance"].values[i]
+            print(f"run {int(ds.run[i])}: J at the end {J[np.isfinite(J)][-1]:.4g} 1/Pa, "
+                  f"model {ds['model_compliance'].values[i][-1]:.4g}, recovered "
+                  f"{ds['recovered_fraction'].values[i]:.3g}")
+    print(f"wrote {path} and {figure_path}")

@@ -31,7 +31,13 @@ import biofilm_ib
 from biofilm_ib.errors import ConfigError
 from biofilm_ib.lid import OscillatingLid
 from biofilm_ib.reference import jeffreys_complex_modulus, jeffreys_compliance
-from biofilm_ib.rheology import creep_compliance, oscillatory_moduli, phasor, superposed
+from biofilm_ib.rheology import (
+    creep_compliance,
+    model_compliance,
+    oscillatory_moduli,
+    phasor,
+    superposed,
+)
 
 MU = 998.3 * 1.004e-6  # Pa s, shear_layer's water
 BASE = ["scene=shear_layer", "observers.figure=false", "observers.snapshots=false",
@@ -156,3 +162,83 @@ def test_kelvin_voigt_creep_is_retarded_by_its_dashpot():
 def moduli_of(ds: xr.Dataset):
     assert ds.attrs["rheometer_omega"] > 0
     return oscillatory_moduli(ds)
+
+
+def test_hookean_3d_layer_has_the_calibrated_modulus():
+    """shear_layer3d (FCC, unperturbed): G' = G within 10 %, G'' the water's within 10 %."""
+    omega = 20 * np.pi
+    cfg = biofilm_ib.compose([*BASE, "scene=shear_layer3d", "spring.G=1", "scene.lid.U=6e-4",
+                              f"scene.lid.omega={omega}", "duration=${lid_periods:3}"])
+    m = oscillatory_moduli(biofilm_ib.run(cfg, progress=False))
+    assert m.storage == pytest.approx(1.0, rel=0.10)
+    assert m.loss == pytest.approx(omega * MU, rel=0.10)
+
+
+def test_stehfest_inversion_gives_the_closed_form_creep():
+    """The compliance a law's complex modulus implies (numerical Laplace inversion) against
+    the Jeffreys closed forms: Stehfest with 14 terms is good to 1e-4 on these smooth curves
+    (measured 5e-5 at worst)."""
+    t = np.array([1e-3, 0.01, 0.1, 0.5, 1.0, 3.0, 100.0])
+    for lam, eta in ((0.5, 0.0), (np.inf, 0.05), (0.5, 0.05), (1080.0, 0.0)):
+        def modulus(w, lam=lam, eta=eta):
+            return jeffreys_complex_modulus(w, 1.0, eta, lam)
+        assert model_compliance(modulus, t, 1e-3) == pytest.approx(
+            jeffreys_compliance(t, 1.0, eta, lam, 1e-3), rel=1e-3)
+
+
+def test_the_built_in_laws_models_are_their_closed_forms():
+    from biofilm_ib.network import NetworkParams
+    from biofilm_ib.registry import get
+
+    network = NetworkParams(d0=2.5e-6, perturbation=0.8, cutoff=1.8, lattice="hexagonal")
+    w = np.array([0.1, 1.0, 10.0])
+    jeffreys = get("spring", "jeffreys")(2, network, G=2.0, relaxation_time=0.3, viscosity=0.1)
+    assert jeffreys.complex_modulus(w) == pytest.approx(
+        jeffreys_complex_modulus(w, 2.0, 0.1, 0.3))
+    hookean = get("spring", "hookean")(2, network, G=2.0)
+    assert hookean.complex_modulus(w) == pytest.approx(np.full(3, 2.0 + 0j), rel=1e-9)
+
+
+def test_rheology_command_sweeps_gathers_and_draws(tmp_path):
+    """The frequency sweep as a multirun: one dataset over frequency with CF units and the
+    model beside it, the figure, the table; a run that fails (too stiff for its fixed dt) is
+    one line and NaN, and a setting refused before any run is biofilm-ib's one line."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    bin_dir = Path(sys.executable).parent
+    done = subprocess.run(
+        [bin_dir / "biofilm-ib-rheology", "oscillation", "--omega", "62.83,200", "--dir",
+         "sweep", "spring.G=1", "scene.network.perturbation=0", "scene.lid.U=6e-4"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "wrote sweep/rheology.nc" in done.stdout
+    assert (tmp_path / "sweep" / "rheology.png").stat().st_size > 10_000
+    from biofilm_ib.cf import OPEN
+
+    with xr.open_dataset(tmp_path / "sweep" / "rheology.nc", **OPEN) as ds:
+        assert list(ds.frequency.values) == pytest.approx([62.83, 200.0])
+        assert ds.storage_modulus.attrs["units"] == "Pa"
+        assert ds.storage_modulus.values == pytest.approx([1.0, 1.0], rel=0.10)
+        assert ds.model_storage_modulus.values == pytest.approx([1.0, 1.0], rel=0.02)
+        assert ds.model_loss_modulus.values == pytest.approx(ds.frequency.values * MU,
+                                                             rel=1e-6)
+    failed = subprocess.run(
+        [bin_dir / "biofilm-ib-rheology", "oscillation", "--omega", "100", "--dir", "bad",
+         "spring.G=1,100000", "dt=1e-3", "scene.network.perturbation=0", "--cycles", "2"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert failed.returncode == 3  # biofilm-ib's status of an unstable run
+    lines = [ln for ln in failed.stderr.splitlines() if ln.startswith("biofilm-ib-rheology")]
+    assert len(lines) == 1 and "spring.G=100000" in lines[0] and "unstable" in lines[0]
+    with xr.open_dataset(tmp_path / "bad" / "rheology.nc", **OPEN) as ds:
+        assert list(ds.status.values) == ["complete", "failed"]
+        assert np.isnan(ds.storage_modulus.values[1]) and ds.storage_modulus.values[0] > 0
+    refused = subprocess.run([bin_dir / "biofilm-ib-rheology", "oscillation", "--dir", "no",
+                              "spring.G=-1"], cwd=tmp_path, capture_output=True, text=True,
+                             timeout=300)
+    assert refused.returncode == 2 and "spring" in refused.stderr.strip().splitlines()[-1]
+    assert not (tmp_path / "no" / "rheology.nc").exists()
+    wrong = subprocess.run([bin_dir / "biofilm-ib-rheology", "oscillation", "--omega", "-4"],
+                           cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert wrong.returncode == 2 and "--omega" in wrong.stderr

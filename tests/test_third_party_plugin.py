@@ -103,3 +103,17 @@ def _check_contract(law) -> None:
     # central difference: O(dl^2) truncation, relative 1e-12, far below 1e-6
     np.testing.assert_allclose(law.tension(length, rest), numeric, rtol=1e-6)
     assert np.all(law.tension(rest * 1.1, rest) > 0)  # a stretched link pulls
+
+
+def test_a_third_party_law_goes_through_the_rheometer(tmp_path, plugin_env):
+    """The example law has no code for the rheometer (no complex_modulus): it is measured all
+    the same, and its model columns are NaN."""
+    done = subprocess.run(
+        [BIN / "biofilm-ib-rheology", "oscillation", "--omega", "60", "--cycles", "2",
+         "--dir", "sweep", "spring=stiffening", "spring.kappa=1"],
+        cwd=tmp_path, capture_output=True, text=True, env=plugin_env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    with xr.open_dataset(tmp_path / "sweep" / "rheology.nc", **OPEN) as ds:
+        assert ds.attrs["law"] == "stiffening"
+        assert ds.storage_modulus.values[0] > 0 and ds.loss_modulus.values[0] > 0
+        assert np.isnan(ds.model_storage_modulus.values[0])

@@ -65,6 +65,12 @@ class Hookean:
                 elapsed: float = 0.0) -> np.ndarray:
         return self.kappa * (length - rest)
 
+    def complex_modulus(self, omega: np.ndarray) -> np.ndarray:
+        """The continuum model: an elastic solid, ``G* = G`` (Pa) at every frequency; NaN
+        for links that are no calibrated lattice (no ``G`` is known)."""
+        G = np.nan if self.shear_modulus is None else self.shear_modulus
+        return np.full(np.shape(omega), G, dtype=complex)
+
     def energy(self, length: np.ndarray, rest: np.ndarray) -> np.ndarray:
         return 0.5 * self.kappa * (length - rest) ** 2
 

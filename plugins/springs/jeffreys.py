@@ -73,6 +73,7 @@ class Jeffreys:
         self.damping = per_link(viscosity, dim, network) if viscosity > 0 else 0.0
         self.relaxation_time = float(relaxation_time)
         self.shear_modulus = float(G)
+        self.viscosity = float(viscosity)
 
     def initial_memory(self, length: np.ndarray, rest: np.ndarray) -> dict[str, np.ndarray]:
         return {"previous_length": length.copy()}
@@ -97,6 +98,12 @@ class Jeffreys:
 
     def energy(self, length: np.ndarray, rest: np.ndarray) -> np.ndarray:
         return 0.5 * self.kappa * (length - rest) ** 2
+
+    def complex_modulus(self, omega: np.ndarray) -> np.ndarray:
+        """The continuum model (Pa): a Maxwell element in parallel with the dashpot,
+        ``G* = G i omega lambda / (1 + i omega lambda) + i omega viscosity``."""
+        iwl = 1j * np.asarray(omega) * self.relaxation_time
+        return self.shear_modulus * iwl / (1.0 + iwl) + 1j * np.asarray(omega) * self.viscosity
 
     def commit(self, length: np.ndarray, rest: np.ndarray, memory: dict[str, np.ndarray],
                dt: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
