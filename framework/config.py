@@ -397,6 +397,9 @@ def resolve(cfg: DictConfig, registry: Registry) -> RunSpec:
     if isinstance(lid, StressLid) and run.scene.initial_flow == "couette":
         raise ConfigError("scene.initial_flow=couette: a stress-controlled ceiling "
                           "(scene.lid.stress) has no speed to start from; use rest")
+    if isinstance(lid, StressLid) and str(run.integrator.name) == "midpoint":
+        raise ConfigError("scene.lid.stress: the stress-controlled plate is solved in "
+                          "first-order steps; use integrator=euler or implicit, not midpoint")
     choices = {family: plugin_choice(registry, family, run[family], family)
                for family in CHOSEN}
     bodies = _bodies(run.scene, grid, registry, choices["spring"], choices["kernel"])

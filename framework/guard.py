@@ -3,7 +3,8 @@
 After every step the guard looks for what precedes a blow-up, cheapest first:
 
 - **non-finite values** in the flow;
-- **CFL**: the flow crossing more than one cell in a step (``max |u| dt / h > 1``); the
+- **CFL**: the flow crossing more than one cell in a step (``max |u| dt / h > 1``; not under
+  a stress-controlled ceiling without advection, whose parallel gap flow bounds no step); the
   particles' own check is in ``Simulation.move``;
 - **particles leaving the domain** through a channel's floor or ceiling (by more than a cell:
   the kernel's wall reflection takes a particle a little outside);
@@ -32,6 +33,7 @@ import numpy as np
 from biofilm_ib import timestep
 from biofilm_ib.errors import SimulationUnstable
 from biofilm_ib.grid import CHANNEL
+from biofilm_ib.lid import StressLid
 
 if TYPE_CHECKING:
     from biofilm_ib.simulation import Simulation, StepReport
@@ -64,6 +66,10 @@ class Guard:
         #: reversed, growing steps in a row
         self.reversals = 0
         self.leak_warned = False
+        #: a stress-controlled plate without advection: the fast, parallel flow it drives over
+        #: the gap bounds no step (the viscous step is implicit, nothing advects it), so the
+        #: flow's CFL is not checked; the particles' own check (``Simulation.move``) holds
+        self.free_plate = isinstance(sim.spec.lid, StressLid) and not sim.spec.fluid.advection
 
     # --- the checks ------------------------------------------------------------------------
     def check(self, report: StepReport) -> None:
@@ -73,7 +79,7 @@ class Guard:
         if not math.isfinite(speed):
             self.fail("non-finite velocity")
         cfl = speed * report.dt / sim.grid.h
-        if cfl > 1.0:
+        if cfl > 1.0 and not self.free_plate:
             self.fail(f"the flow crosses {cfl:.3g} cells in one step (CFL above 1)",
                       cause="cfl", speed=speed)
         if report.particle_velocity is None:

@@ -61,16 +61,17 @@ class OscillatingLid:
 @dataclass(frozen=True)
 class StressLid:
     """A stress-controlled ceiling (a creep test): a massless plate on which the shear stress
-    ``stress(t)`` (Pa, a ``LidSchedule`` of stresses) acts; its velocity is what makes the
-    fluid's viscous stress on it that stress.
+    ``stress(t)`` (Pa, a ``LidSchedule`` of stresses) acts; its velocity is the one at which
+    the fluid's viscous stress on it is that stress.
 
     On the MAC grid the ceiling's stress is ``mu (U - u_top) / (h / 2)``, with ``u_top`` the
-    plane-averaged x velocity of the top row of u-nodes, so the step from ``t`` to ``t + dt``
-    moves the plate at ``U = u_top(t) + stress(t + dt) h / (2 mu)`` (``plate_velocity``):
-    lagged by one step, first order in ``dt`` like the steps it drives.  The plate's velocity
-    depends on the flow, so ``biofilm_ib.simulation`` keeps it in the State.  Its speed bound
-    (``max_speed``, for the step choice and the guard) is that of the plate over a channel of
-    water alone, ``max |stress| H / mu``: a sample in the channel only slows it.
+    plane-averaged x velocity of the top row of u-nodes.  ``biofilm_ib.simulation`` steps the
+    fluid with a first guess of ``U`` (``plate_velocity``: the top row's velocity at the
+    step's start) and then solves for the ``U`` that gives the set stress at the step's end,
+    exactly (``Simulation._free_plate``); the plate's velocity depends on the flow, so it is
+    kept in the State.  Its speed bound (``max_speed``, for the guard and for ``dt: auto``
+    with advection) is that of the plate over a channel of water alone,
+    ``max |stress| H / mu``: a sample in the channel only slows it.
     """
 
     stress: LidSchedule
@@ -87,8 +88,9 @@ class StressLid:
         return self.stress.values
 
     def plate_velocity(self, u_top: float, t: float) -> float:
-        """The plate's velocity (m/s) over the step that ends at ``t``, from the top row's
-        mean x velocity ``u_top`` (m/s) at the step's start."""
+        """The plate's velocity (m/s) at which the stress on it at ``t`` is the set one, given
+        the top row's mean x velocity ``u_top`` (m/s) then; from the flow at a step's start,
+        the first guess for the step."""
         return u_top + self.stress(t) * 0.5 * self.h / self.mu
 
     @property

@@ -18,10 +18,9 @@ of the configured ``G`` in water has ``G* = G + i omega mu``).
 Creep and recovery: the ceiling is a plate driven by a shear stress ``sigma0`` until
 ``stress_until`` (``scene.lid.stress``, ``scene.lid.stress_until``), and the compliance is
 ``J(t) = gamma(t) / sigma0`` (``creep_compliance``).  The stress on the sample is the
-ceiling's less the gap's momentum rate, as above; it rises to ``sigma0`` over the plate's rise
-time (``rheometer_rise_time``), and ``superposed`` gives what a law's compliance predicts for
-that measured stress history (Boltzmann superposition), beside the step response of the
-closed form.
+ceiling's less the gap's momentum rate, as above; it rises to ``sigma0`` over the gap's
+start-up time (``rheometer_gap_time``, milliseconds), after which the closed form of the
+law's step response applies.
 """
 
 from __future__ import annotations
@@ -114,7 +113,7 @@ class Creep:
     stress: np.ndarray       #: the stress on the sample, ceiling's less the gap's inertia (Pa)
     sigma0: float            #: the set stress (Pa)
     until: float | None      #: when it was removed (s), or None
-    rise_time: float         #: the plate's rise time (s)
+    gap_time: float          #: the gap's start-up time (H - b)^2 / nu (s)
 
     @property
     def recovered(self) -> float | None:
@@ -137,21 +136,15 @@ def creep_compliance(ds: xr.Dataset) -> Creep:
     t = ds["time"].values
     sigma0 = float(ds.attrs["rheometer_stress"])
     momentum = ds["sample_momentum"].values
-    stress = ds["ceiling_shear_stress"].values - np.gradient(momentum, t)
+    # backward differences: the gap's momentum changes within a sample at a jump of the
+    # stress, and its rate, spread over that one sample, then has the right integral
+    rate = np.zeros_like(momentum)
+    rate[1:] = np.diff(momentum) / np.diff(t)
+    stress = ds["ceiling_shear_stress"].values - rate
     until = ds.attrs.get("rheometer_stress_until")
     return Creep(time=t, compliance=ds["sample_strain"].values / sigma0, stress=stress,
                  sigma0=sigma0, until=None if until is None else float(until),
-                 rise_time=float(ds.attrs["rheometer_rise_time"]))
-
-
-def superposed(t: np.ndarray, stress: np.ndarray, compliance) -> np.ndarray:
-    """The strain ``gamma(t_k) = sum_j J(t_k - t_j) (stress_j - stress_{j-1})`` that a linear
-    material of creep compliance ``compliance(t)`` (1/Pa, a function of an array of times)
-    has under the sampled stress history (Pa; zero before ``t[0]``)."""
-    steps = np.diff(np.concatenate([[0.0], stress]))
-    lag = t[:, None] - t[None, :]
-    response = np.where(lag >= 0.0, compliance(np.maximum(lag, 0.0)), 0.0)
-    return response @ steps
+                 gap_time=float(ds.attrs["rheometer_gap_time"]))
 
 
 # --- the continuum model of a law ------------------------------------------------------------
@@ -353,15 +346,15 @@ def values_omega(overrides: list[str]) -> float:
 def _creep_dataset(rows: list[dict], series: list[xr.Dataset | None]) -> xr.Dataset:
     first = next(ds for ds in series if ds is not None)
     t = first["time"].values
-    names = ("compliance", "stress", "model_compliance", "model_superposed")
+    names = ("compliance", "stress", "model_compliance")
     data = {k: np.full((len(rows), t.size), np.nan) for k in names}
     recovered = np.full(len(rows), np.nan)
-    sigma0 = until = rise = np.nan
+    sigma0 = until = gap = np.nan
     for i, (row, ds) in enumerate(zip(rows, series, strict=True)):
         if ds is None:
             continue
         c = creep_compliance(ds)
-        sigma0, rise = c.sigma0, c.rise_time
+        sigma0, gap = c.sigma0, c.gap_time
         until = np.nan if c.until is None else c.until
         data["compliance"][i] = np.interp(t, c.time, c.compliance, right=np.nan)
         data["stress"][i] = np.interp(t, c.time, c.stress, right=np.nan)
@@ -373,15 +366,11 @@ def _creep_dataset(rows: list[dict], series: list[xr.Dataset | None]) -> xr.Data
             if c.until is not None:
                 step = step - np.where(t > c.until, J(np.maximum(t - c.until, 0.0)), 0.0)
             data["model_compliance"][i] = step
-            data["model_superposed"][i] = np.interp(
-                t, c.time, superposed(c.time, c.stress, J) / c.sigma0, right=np.nan)
     attrs = {
         "compliance": ("Pa-1", "creep compliance J = gamma / sigma0 of the sample"),
         "stress": ("Pa", "shear stress on the sample (the ceiling's less the gap's inertia)"),
         "model_compliance": ("Pa-1", "J of the law's continuum model in water under the set "
                                      "stress (NaN: no model)"),
-        "model_superposed": ("Pa-1", "J of the law's continuum model under the measured "
-                                     "stress history"),
     }
     out = xr.Dataset({k: (("run", "time"), v, {"units": attrs[k][0], "long_name": attrs[k][1]})
                       for k, v in data.items()},
@@ -389,7 +378,7 @@ def _creep_dataset(rows: list[dict], series: list[xr.Dataset | None]) -> xr.Data
                              "time": ("time", t, time_axis("time since the stress was set"))})
     out["recovered_fraction"] = ("run", recovered, {
         "units": "1", "long_name": "share of the strain at stress_until recovered by the end"})
-    out.attrs.update(stress=sigma0, stress_until=until, rise_time=rise,
+    out.attrs.update(stress=sigma0, stress_until=until, gap_time=gap,
                      law=", ".join(sorted({r["law"] for r in rows if "law" in r})))
     return out
 
@@ -428,10 +417,8 @@ def figure(ds: xr.Dataset):
             J = ds["compliance"].values[i]
             line, = ax.plot(t, J, "-", lw=2, label=f"run {int(ds.run[i])} simulated")
             if np.isfinite(ds["model_compliance"].values[i]).any():
-                ax.plot(t, ds["model_compliance"].values[i], "--", color=line.get_color(),
-                        label="continuum model, step stress")
-                ax.plot(t, ds["model_superposed"].values[i], ":", color="k",
-                        label="model, measured stress")
+                ax.plot(t, ds["model_compliance"].values[i], "--", color="k",
+                        label="continuum model in water")
         until = ds.attrs.get("stress_until")
         if until is not None and np.isfinite(until):
             ax.axvline(until, color="0.6", lw=0.8)

@@ -185,6 +185,8 @@ class Simulation:
         self._landing: float | None = None
         #: (step, velocity) of a stress-controlled ceiling's plate over the step under way
         self._plate: tuple[int, float] | None = None
+        #: (dt, phi): the plane-averaged response to the plate (``_plate_response``)
+        self._phi: tuple[float, np.ndarray] | None = None
         self._state_forces: tuple | None = None
         #: a signal that asked the run to stop (``stop_between_steps``), or None
         self.stop_signal: int | None = None
@@ -213,8 +215,10 @@ class Simulation:
     # --- the phases ------------------------------------------------------------------------
     def lid(self, t: float) -> float:
         """Ceiling velocity at ``t`` (m/s).  A stress-controlled ceiling's is the plate's
-        velocity over the last step at the State's time, and over the step under way after
-        it (``StressLid.plate_velocity``, from the flow at the step's start)."""
+        velocity over the last step at the State's time, and after it the plate's velocity
+        over the step under way: set by the step's last ``fluid_step`` (``_free_plate``), and
+        before that its first guess (``StressLid.plate_velocity``, from the flow at the
+        step's start)."""
         lid = self.spec.lid
         if not isinstance(lid, StressLid):
             return lid(t)
@@ -281,7 +285,10 @@ class Simulation:
         """The velocity (m/s) the force density ``force`` alone gives in one first-order step
         from rest, walls at rest: the linear part of the fluid step (no advection, no lid), so
         that ``fluid_step(u, f) = fluid_step(u, None) + fluid_response(f)``."""
-        return self.solver.step(self.grid.zero_velocity(), force, 0.0, dt)
+        response = self.solver.step(self.grid.zero_velocity(), force, 0.0, dt)
+        if isinstance(self.spec.lid, StressLid):
+            return self._free_plate_response(response, dt)
+        return response
 
     def state_forces(self) -> ForceEvaluation:
         """The elastic link forces of the current state (``elapsed = 0``), for diagnostics;
@@ -300,8 +307,52 @@ class Simulation:
 
     def fluid_step(self, velocity: tuple[np.ndarray, ...], force: tuple[np.ndarray, ...] | None,
                    dt: float) -> tuple[np.ndarray, ...]:
-        """The solver's first-order step from ``t`` to ``t + dt``."""
-        return self.solver.step(velocity, force, self.lid(self.state.t + dt), dt)
+        """The solver's first-order step from ``t`` to ``t + dt``.  Under a stress-controlled
+        ceiling the plate's velocity is the one that puts the set stress on it at ``t + dt``
+        (``_free_plate``)."""
+        t = self.state.t + dt
+        guess = self.lid(t)
+        new = self.solver.step(velocity, force, guess, dt)
+        if isinstance(self.spec.lid, StressLid):
+            self._plate = (self.state.step, self._free_plate(new, guess, self.spec.lid.stress(t),
+                                                             dt))
+        return new
+
+    def _plate_response(self, dt: float) -> np.ndarray:
+        """``phi(z)``: the plane-averaged x velocity one first-order step gives from rest with
+        the ceiling at 1 m/s (no force), on the u-nodes' rows; cached per ``dt``."""
+        if self._phi is None or self._phi[0] != dt:
+            u = self.solver.step(self.grid.zero_velocity(), None, 1.0, dt)[0]
+            self._phi = (dt, u.mean(axis=tuple(range(1, u.ndim))))
+        return self._phi[1]
+
+    def _free_plate(self, velocity: tuple[np.ndarray, ...], guess: float, stress: float,
+                    dt: float) -> float:
+        """Move the plate of a stress-controlled ceiling to the velocity ``U`` at which the
+        fluid's stress on it, ``mu (U - u_top) / (h / 2)``, is ``stress`` (Pa) at the step's
+        end, and correct ``velocity`` (stepped with the plate at ``guess``) in place.
+
+        Periodic along the plate, the plane-averaged x velocity is decoupled from the rest of
+        the flow (no mean pressure gradient) and, without advection, affine in the plate's
+        velocity: changing the plate from ``guess`` to ``U`` adds ``(U - guess) phi(z)``
+        (``_plate_response``), an x-uniform, divergence-free field.  The stress condition is
+        then one linear equation for ``U``.  With advection (explicit, on the old flow) this
+        stays exact."""
+        lid = self.spec.lid
+        phi = self._plate_response(dt)
+        top = float(np.mean(velocity[0][-1]))
+        plate = (top - guess * phi[-1] + stress * 0.5 * lid.h / lid.mu) / (1.0 - phi[-1])
+        shape = [1] * self.grid.dim
+        shape[0] = phi.size
+        velocity[0][...] += ((plate - guess) * phi).reshape(shape)
+        return plate
+
+    def _free_plate_response(self, velocity: tuple[np.ndarray, ...], dt: float
+                             ) -> tuple[np.ndarray, ...]:
+        """``fluid_response`` under a stress-controlled ceiling: a force moves the plate too
+        (at no added stress)."""
+        self._free_plate(velocity, 0.0, 0.0, dt)
+        return velocity
 
     def fluid_centred_step(self, velocity: tuple[np.ndarray, ...],
                            force: tuple[np.ndarray, ...] | None,
@@ -372,7 +423,10 @@ class Simulation:
         report = self.integrator.step(self, dt)
         state = self.state
         if isinstance(self.spec.lid, StressLid):
-            state.lid_velocity = self.lid(state.t + dt)
+            # the step's flow meets the stress condition (each fluid solve of it does, and
+            # the condition is linear), so the plate's velocity follows from the flow
+            state.lid_velocity = self.spec.lid.plate_velocity(
+                float(np.mean(state.velocity[0][-1])), state.t + dt)
         state.step += 1
         if self._landing is not None:
             state.clock = (self._landing, state.step)

@@ -238,7 +238,9 @@ def _bounds(spec: RunSpec, sim: Simulation) -> tuple[list[float], list[dict[str,
     for i in range(len(starts)):
         # the flow keeps the fastest ceiling speed so far for a while after a slow-down, and
         # the step that ends on a switch already sees the next speed
-        if isinstance(spec.lid, OscillatingLid | StressLid):
+        if isinstance(spec.lid, StressLid) and not fluid.advection:
+            speed = 0.0  # the plate's parallel gap flow bounds no step (biofilm_ib.guard)
+        elif isinstance(spec.lid, OscillatingLid | StressLid):
             speed = spec.lid.max_speed
         else:
             speed = max(abs(spec.lid(t)) for t in starts[: i + 2])

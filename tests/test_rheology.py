@@ -13,12 +13,13 @@ differs from the particles' by about 2 % of the strain rate at low frequency), s
 
 In creep the sample is ``shear_layer``'s own (perturbed, calibrated) layer: the unperturbed
 lattice's straight rows let it creep back slowly under a constant stress (by 15 % over 4 s
-at 1 Pa), the perturbed one holds its strain.  The ceiling is a plate whose velocity lags the
-flow by a step, so the stress on the sample rises to the set one over a few rise times
-``2 dt (H - b) / h`` (26-59 ms here); the closed form's step response is compared after
-that rise, and the response to the measured stress history (``superposed``) once it has risen.
+at 1 Pa), the perturbed one holds its strain.  The ceiling is a massless plate with the set
+stress on it from the first step; the stress on the sample rises to it over the gap's
+start-up time ``(H - b)^2 / nu`` (3.4 ms), and the closed form's step response is compared
+after 20 of those (the start-up delays the strain by about one).
 Measured: within 3.3 % (10 % allowed: the calibrated modulus itself is 2 % off on this
-lattice, and the momentum correction's finite difference of 24 ms samples).
+lattice, backward Euler's O(dt / tau) in the retarded rise, and the momentum correction's
+finite difference of the sampled series).
 """
 
 from __future__ import annotations
@@ -36,7 +37,6 @@ from biofilm_ib.rheology import (
     model_compliance,
     oscillatory_moduli,
     phasor,
-    superposed,
 )
 
 MU = 998.3 * 1.004e-6  # Pa s, shear_layer's water
@@ -114,10 +114,30 @@ def test_stress_controlled_ceiling_takes_no_speed():
     with pytest.raises(ConfigError, match="scene.lid.stress_until"):
         biofilm_ib.run(biofilm_ib.compose(["scene=shear_layer", "scene.lid.U=null",
                                            "scene.lid.stress_until=1"]))
+    with pytest.raises(ConfigError, match="integrator=euler or implicit"):
+        biofilm_ib.run(biofilm_ib.compose(["scene=shear_layer", "scene.lid.U=null",
+                                           "scene.lid.stress=0.01", "integrator=midpoint"]))
+
+
+def test_the_plate_carries_the_set_stress_from_the_first_step():
+    """The massless plate's velocity is solved so that the fluid's stress on it is the set
+    one at every step (to round-off), with euler and with implicit."""
+    for integrator in ("euler", "implicit"):
+        cfg = biofilm_ib.compose(["scene=shear_layer", "observers.figure=false",
+                                  "observers.snapshots=false", "observers.progress=false",
+                                  "scene.lid.U=null", "scene.lid.stress=0.02",
+                                  "scene.lid.stress_until=0.01", "duration=0.02", "dt=5e-4",
+                                  f"integrator={integrator}"])
+        ds = biofilm_ib.run(cfg, progress=False)
+        t, stress = ds.time.values, ds.ceiling_shear_stress.values
+        # a backward-Euler step takes the schedule at its end, as for a velocity-driven lid:
+        # the step that ends at stress_until is unloaded
+        assert stress[(t > 0) & (t < 0.01 - 1e-9)] == pytest.approx(0.02, rel=1e-9)
+        assert stress[t > 0.01 - 1e-9] == pytest.approx(0.0, abs=1e-12)
 
 
 def _after_rise(c, start: float | None = None) -> np.ndarray:
-    return c.time > (start or 0.0) + 5 * c.rise_time
+    return c.time > (start or 0.0) + 20 * c.gap_time
 
 
 def test_maxwell_creep_and_recovery_follow_the_closed_form():
@@ -136,10 +156,10 @@ def test_maxwell_creep_and_recovery_follow_the_closed_form():
     assert c.compliance[loaded] == pytest.approx(step[loaded], rel=0.10)
     unloaded = _after_rise(c, t1)
     assert c.compliance[unloaded] == pytest.approx(step[unloaded], rel=0.10)
-    risen = c.time > c.rise_time  # the 7 ms samples resolve the stress's rise coarsely
-    assert c.compliance[risen] == pytest.approx(
-        (superposed(c.time, c.stress, J) / c.sigma0)[risen], rel=0.10)
     assert c.recovered == pytest.approx(1.0 / (1.0 + t1 / lam), rel=0.10)
+    # the set stress on the sample once the gap's flow has started (1e-4: its momentum rate)
+    assert c.stress[100] == pytest.approx(0.01, rel=1e-4)
+    assert c.stress[-1] == pytest.approx(0.0, abs=1e-6)
 
 
 def test_kelvin_voigt_creep_is_retarded_by_its_dashpot():
@@ -147,16 +167,13 @@ def test_kelvin_voigt_creep_is_retarded_by_its_dashpot():
     eta = 50 mPa s + the water's; ``implicit`` takes the stiff dashpot at the flow's step."""
     G, eta = 1.0, 0.05
     c = creep(0.01, 0.6, "spring=jeffreys", f"spring.G={G}", f"spring.viscosity={eta}",
-              "spring.relaxation_time=1e12", "integrator=implicit")
+              "spring.relaxation_time=1e12", "integrator=implicit", "dt=1e-3")
 
     def J(t):
         return jeffreys_compliance(t, G, eta, np.inf, MU)
 
     late = _after_rise(c)
     assert c.compliance[late] == pytest.approx(J(c.time[late]), rel=0.10)
-    risen = c.time > c.rise_time
-    assert c.compliance[risen] == pytest.approx(
-        (superposed(c.time, c.stress, J) / c.sigma0)[risen], rel=0.10)
 
 
 def moduli_of(ds: xr.Dataset):

@@ -22,9 +22,9 @@ Series on the ``metrics`` time axis: ``sample_strain`` (1) and ``sample_momentum
 attributes ``rheometer_body``, ``rheometer_height`` (m) and ``rheometer_particles``, and with an
 oscillating ceiling ``rheometer_omega`` (rad s-1) and ``rheometer_lid_amplitude`` (m s-1); with a
 stress-controlled one (creep) ``rheometer_stress`` (Pa), ``rheometer_stress_until`` (s) and
-``rheometer_rise_time`` (s): the plate's velocity lags the flow by a step
-(``biofilm_ib.lid.StressLid``), so the stress on it rises to the set one with about the time
-constant ``2 dt (H - b) / h``.  Nothing is computed without a network.
+``rheometer_gap_time`` (s): ``(H - b)^2 / nu``, over which the gap's flow starts up (the
+stress on the plate is the set one from the first step, on the sample it rises over that
+time).  Nothing is computed without a network.
 """
 
 from __future__ import annotations
@@ -129,8 +129,9 @@ class Rheometer(Observer):
             out["rheometer_stress"] = lid.stress.values[0]
             if len(lid.stress.times) > 1:
                 out["rheometer_stress_until"] = lid.stress.times[1]
-            # the lagged plate reaches its stress like a plate of this time constant
-            out["rheometer_rise_time"] = 2.0 * sim.dt * (lid.H - self.height) / lid.h
+            # the gap's flow starts up over its momentum diffusion time
+            gap = lid.H - self.height
+            out["rheometer_gap_time"] = gap * gap / sim.spec.fluid.nu
         return out
 
 
