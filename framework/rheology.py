@@ -25,6 +25,7 @@ law's step response applies.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Callable
@@ -32,13 +33,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import xarray as xr
+from scipy.optimize import least_squares
 
 from biofilm_ib import api
 from biofilm_ib.cf import time_axis
 from biofilm_ib.collect import COMPLETE, jobs_of, load_job
 from biofilm_ib.config import resolve
 from biofilm_ib.errors import ConfigError
+from biofilm_ib.output import write_atomic
 from biofilm_ib.protocols import member
 from biofilm_ib.registry import default_registry
 from biofilm_ib.sweeps import values
@@ -230,14 +234,39 @@ def rheometer_overrides(kind: str, overrides: list[str], omega: list[float] | No
     return out + list(overrides)
 
 
-def _law_and_fluid(overrides: list[str]):
-    """The sample's spring law (built from the job's overrides) and the fluid's viscosity."""
+@dataclass(frozen=True)
+class Sample:
+    """The sample of a rheometer config: its law (name, settings), how to build the law with
+    other settings, and the fluid's viscosity (Pa s)."""
+
+    law: str
+    settings: dict
+    build: Callable[[dict], object]
+    mu: float
+
+
+def sample_of(overrides: list[str]) -> Sample:
+    """The sample's spring law (of the first body attached to the floor) in the config the
+    overrides compose, and the fluid's viscosity."""
     registry = default_registry()
     spec = resolve(api.compose(overrides), registry)
     attached = [b for b in spec.bodies if b.body.attached] or list(spec.bodies)
+    if not attached:
+        raise ConfigError("the scene has no body: a rheometer needs a sample")
     sample = attached[0]
-    law = registry.build("spring", sample.spring, spec.grid.dim, sample.body.network)
-    return sample.spring.name, law, spec.fluid.rho * spec.fluid.nu
+
+    def build(settings: dict) -> object:
+        choice = dataclasses.replace(sample.spring, params={**sample.spring.params, **settings})
+        return registry.build("spring", choice, spec.grid.dim, sample.body.network)
+
+    return Sample(law=sample.spring.name, settings=dict(sample.spring.params), build=build,
+                  mu=spec.fluid.rho * spec.fluid.nu)
+
+
+def _law_and_fluid(overrides: list[str]):
+    """The sample's spring law name, the law built, and the fluid's viscosity."""
+    sample = sample_of(overrides)
+    return sample.law, sample.build({}), sample.mu
 
 
 def _model(law) -> Callable[[np.ndarray], np.ndarray] | None:
@@ -437,17 +466,16 @@ def main(argv: list[str] | None = None) -> None:
 
     import matplotlib
 
-    from biofilm_ib.output import write_atomic
-
     parser = argparse.ArgumentParser(
         prog="biofilm-ib-rheology",
         description="A virtual rheometer: a frequency sweep (oscillation) or a creep test "
                     "(creep) of a biofilm sample, run as one Hydra sweep (any launcher: "
                     "hydra/launcher=...), gathered into DIR/rheology.nc and drawn in "
                     "DIR/rheology.png; 'gather DIR' redoes the last two for a sweep folder.")
-    parser.add_argument("test", choices=[OSCILLATION, CREEP, "gather"])
+    parser.add_argument("test", choices=[OSCILLATION, CREEP, "gather", "fit"])
     parser.add_argument("overrides", nargs="*", help="config overrides (the law: spring=...; "
-                        "a sweep: key=a,b), or the sweep folder for 'gather'")
+                        "a sweep: key=a,b); for 'gather' the sweep folder; for 'fit' the "
+                        "data file (CSV) first")
     parser.add_argument("--dir", help="the sweep folder (default rheology-TEST)")
     parser.add_argument("--omega", default="4,20,100",
                         help="oscillation: angular frequencies, rad/s (default 4,20,100)")
@@ -456,10 +484,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--stress", type=float, help="creep: shear stress on the ceiling (Pa)")
     parser.add_argument("--until", type=float, help="creep: the stress is removed then (s)")
     parser.add_argument("--duration", type=float, help="creep: the run's length (s)")
+    parser.add_argument("--params", default="G,viscosity,relaxation_time",
+                        help="fit: the law's settings to fit (default G,viscosity,"
+                             "relaxation_time)")
     args = parser.parse_intermixed_args(argv)
     program = "biofilm-ib-rheology"
     try:
         status = 0
+        if args.test == "fit":
+            _fit_main(args)
+            return
         if args.test == "gather":
             if len(args.overrides) != 1:
                 raise ConfigError("gather: give the sweep folder, one")
@@ -510,3 +544,152 @@ def _report(ds: xr.Dataset, path: Path, figure_path: Path) -> None:
                   f"model {ds['model_compliance'].values[i][-1]:.4g}, recovered "
                   f"{ds['recovered_fraction'].values[i]:.3g}")
     print(f"wrote {path} and {figure_path}")
+
+
+# --- fitting a law to measured data ----------------------------------------------------------
+@dataclass(frozen=True)
+class Fit:
+    """A law's settings fitted to measured data by least squares on its continuum model."""
+
+    law: str
+    settings: dict           #: the fitted settings (SI units)
+    rms_relative: float      #: root-mean-square relative misfit of the model to the data
+    test: str                #: OSCILLATION or CREEP
+
+
+def read_data(path: str | os.PathLike) -> tuple[str, dict[str, np.ndarray]]:
+    """A measured curve: a CSV with the columns ``time_s, compliance_per_Pa`` (creep) or
+    ``omega_rad_per_s, storage_Pa, loss_Pa`` (oscillation); lines starting with # are notes."""
+    try:
+        frame = pd.read_csv(path, comment="#")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    columns = set(frame.columns)
+    if {"time_s", "compliance_per_Pa"} <= columns:
+        return CREEP, {"time": frame.time_s.to_numpy(float),
+                       "compliance": frame.compliance_per_Pa.to_numpy(float)}
+    if {"omega_rad_per_s", "storage_Pa", "loss_Pa"} <= columns:
+        return OSCILLATION, {"omega": frame.omega_rad_per_s.to_numpy(float),
+                             "storage": frame.storage_Pa.to_numpy(float),
+                             "loss": frame.loss_Pa.to_numpy(float)}
+    raise ConfigError(f"{path}: its columns {sorted(columns)} are neither time_s, "
+                      f"compliance_per_Pa (creep) nor omega_rad_per_s, storage_Pa, loss_Pa "
+                      f"(oscillation)")
+
+
+def fit(sample: Sample, data: tuple[str, dict[str, np.ndarray]], names: list[str]) -> Fit:
+    """Least squares (scipy.optimize.least_squares, on the logarithms: the settings are
+    positive and span decades) of the relative misfit of the law's continuum model in the
+    sample's fluid to the data, over the settings ``names``, from the config's values."""
+    test, values = data
+    start = {}
+    for name in names:
+        if name not in sample.settings:
+            raise ConfigError(f"--params {name}: the law {sample.law} has no setting {name} "
+                              f"(its settings: {', '.join(sample.settings)})")
+        value = sample.settings[name]
+        # a setting that is off (0, as a Maxwell link's viscosity) starts from 1 (SI)
+        start[name] = float(value) if isinstance(value, int | float) and value > 0 else 1.0
+
+    def model(x: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+        law = sample.build(dict(zip(names, np.exp(x), strict=True)))
+        modulus = member(law, "spring", "complex_modulus")
+        if modulus is None:
+            raise ConfigError(f"fit: the law {sample.law} has no continuum model "
+                              f"(complex_modulus) to fit")
+        return modulus
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        modulus = model(x)
+        if test == CREEP:
+            J = model_compliance(modulus, values["time"], sample.mu)
+            return J / values["compliance"] - 1.0
+        g = np.asarray(modulus(values["omega"]), dtype=complex) + 1j * values["omega"] * sample.mu
+        return np.concatenate([g.real / values["storage"] - 1.0, g.imag / values["loss"] - 1.0])
+
+    x0 = np.log(np.array(list(start.values())))
+    solution = least_squares(residuals, x0, x_scale=1.0)
+    fitted = dict(zip(names, (float(v) for v in np.exp(solution.x)), strict=True))
+    misfit = float(np.sqrt(np.mean(residuals(solution.x) ** 2)))
+    return Fit(law=sample.law, settings=fitted, rms_relative=misfit, test=test)
+
+
+def _fit_main(args) -> None:
+    """``biofilm-ib-rheology fit DATA.csv [overrides]``: fit, then confirm by a simulated test
+    (a creep over the data's time span, or the data's frequencies), and report both."""
+    import subprocess
+    import sys
+
+    if not args.overrides:
+        raise ConfigError("fit: give the data file (CSV) first, then any overrides")
+    path, overrides = args.overrides[0], list(args.overrides[1:])
+    data = read_data(path)
+    base = rheometer_overrides(CREEP, overrides, stress=1.0, duration=1.0)
+    fitted = fit(sample_of(base), data, [p for p in args.params.split(",") if p])
+    settings = " ".join(f"{k}={v:.4g}" for k, v in fitted.settings.items())
+    print(f"fitted {fitted.law}: {settings} (rms misfit of the model {fitted.rms_relative:.2%})")
+    law = [f"spring.{k}={v:.6g}" for k, v in fitted.settings.items()]
+    test, values = data
+    if test == CREEP:
+        t = values["time"]
+        # a stress small enough for a peak strain of 1e-3 (the linear regime)
+        stress = args.stress or 1e-3 / float(np.max(values["compliance"]))
+        confirm = rheometer_overrides(CREEP, [*overrides, *law], stress=stress,
+                                      duration=float(t.max()))
+    else:
+        confirm = rheometer_overrides(OSCILLATION, [*overrides, *law],
+                                      omega=list(values["omega"]), cycles=args.cycles)
+    sweep_dir = Path(args.dir or "rheology-fit")
+    command = [str(Path(sys.executable).with_name("biofilm-ib")), "--multirun", *confirm,
+               f"hydra.sweep.dir={sweep_dir}"]
+    status = subprocess.run(command, check=False).returncode
+    if status and not (sweep_dir / "multirun.yaml").exists():
+        sys.exit(status)
+    ds = gather(sweep_dir)
+    table = _confirmation(ds, data)
+    ds.attrs.update(fitted_law=fitted.law, fitted_settings=settings, data_file=str(path),
+                    fit_rms_misfit=fitted.rms_relative)
+    write_atomic(ds, sweep_dir / RHEOLOGY_NAME, "rheology")
+    fig = figure(ds)
+    ax = fig.axes[0]
+    if test == CREEP:
+        ax.plot(values["time"], values["compliance"], "x", color="k", label="data")
+    else:
+        ax.loglog(values["omega"], values["storage"], "x", color="C0", label="G' data")
+        ax.loglog(values["omega"], values["loss"], "+", color="C3", label="G'' data")
+    ax.legend(fontsize=8)
+    fig.savefig(sweep_dir / FIGURE_NAME)
+    table.to_csv(sweep_dir / "fit.csv", index=False)
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    worst = float(np.nanmax(np.abs(table["simulated_vs_data"])))
+    print(f"the simulated test of the fitted {fitted.law} is within {worst:.1%} of the data; "
+          f"wrote {sweep_dir / RHEOLOGY_NAME}, {sweep_dir / FIGURE_NAME} and "
+          f"{sweep_dir / 'fit.csv'}")
+    if status:
+        sys.exit(status)
+
+
+def _confirmation(ds: xr.Dataset, data: tuple[str, dict[str, np.ndarray]]):
+    """The data, the fitted model and the simulated test side by side at the data's points,
+    with the simulated test's relative deviation from the data."""
+    test, values = data
+    if test == CREEP:
+        t = values["time"]
+        simulated = np.interp(t, ds["time"].values, ds["compliance"].values[0])
+        model = np.interp(t, ds["time"].values, ds["model_compliance"].values[0])
+        return pd.DataFrame({"time_s": t, "data_per_Pa": values["compliance"],
+                             "model_per_Pa": model, "simulated_per_Pa": simulated,
+                             "simulated_vs_data": simulated / values["compliance"] - 1.0})
+    w = ds["frequency"].values
+    rows = []
+    for omega, storage, loss in zip(values["omega"], values["storage"], values["loss"],
+                                    strict=True):
+        i = int(np.argmin(np.abs(w - omega)))
+        for part, measured, key in (("storage", storage, "storage_modulus"),
+                                    ("loss", loss, "loss_modulus")):
+            simulated = float(ds[key].values[i])
+            rows.append({"omega_rad_per_s": omega, "modulus": part, "data_Pa": measured,
+                         "model_Pa": float(ds[f"model_{key}"].values[i]),
+                         "simulated_Pa": simulated,
+                         "simulated_vs_data": simulated / measured - 1.0})
+    return pd.DataFrame(rows)

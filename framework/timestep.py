@@ -24,7 +24,10 @@ links, the fluid's viscosity and density and the grid; explicit advection adds t
   step (``U dt / h <= 1``) and, with explicit centred advection over implicit viscosity, the
   von Neumann bound ``dt <= 2 nu / U**2``; ``U`` is the fastest ceiling speed up to the next
   piece (after a slow-down the flow keeps its speed for a while; the step that lands on a
-  switch already sees the next speed);
+  switch already sees the next speed); under a stress-controlled ceiling without advection
+  ``U`` is not the plate's speed (the parallel flow it drives over the gap bounds no step) but
+  the speed ``stress h / mu`` at which the gap's shear drags the fluid past the sample's
+  surface, so that it slips by at most a cell per step;
 - the **resolution bound** ``duration / MIN_STEPS``;
 
 the first three times ``SAFETY``.  An integrator unconditionally stable in the links
@@ -239,7 +242,9 @@ def _bounds(spec: RunSpec, sim: Simulation) -> tuple[list[float], list[dict[str,
         # the flow keeps the fastest ceiling speed so far for a while after a slow-down, and
         # the step that ends on a switch already sees the next speed
         if isinstance(spec.lid, StressLid) and not fluid.advection:
-            speed = 0.0  # the plate's parallel gap flow bounds no step (biofilm_ib.guard)
+            # the plate's parallel gap flow bounds no step (biofilm_ib.guard); its shear
+            # drags the fluid past the sample's surface at about stress h / mu
+            speed = spec.lid.stress.max_speed * grid.h / spec.lid.mu
         elif isinstance(spec.lid, OscillatingLid | StressLid):
             speed = spec.lid.max_speed
         else:

@@ -259,3 +259,60 @@ def test_rheology_command_sweeps_gathers_and_draws(tmp_path):
     wrong = subprocess.run([bin_dir / "biofilm-ib-rheology", "oscillation", "--omega", "-4"],
                            cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert wrong.returncode == 2 and "--omega" in wrong.stderr
+
+
+def test_fit_recovers_the_laws_settings_from_its_own_curves(tmp_path):
+    """Least squares on the continuum model: creep data and oscillation data made from the
+    Jeffreys closed form (no noise) give back its settings (to 1 %: the optimiser's
+    tolerance and Stehfest's 1e-4)."""
+    from biofilm_ib.rheology import fit, read_data, sample_of
+
+    G, eta, lam = 10.0, 300.0, 1080.0
+    t = np.geomspace(1.0, 1200.0, 15)
+    creep_csv = tmp_path / "creep.csv"
+    creep_csv.write_text("# made\ntime_s,compliance_per_Pa\n" + "".join(
+        f"{a:g},{b:.9g}\n" for a, b in zip(t, jeffreys_compliance(t, G, eta, lam, MU),
+                                            strict=True)))
+    w = np.geomspace(1e-4, 1.0, 9)
+    g = jeffreys_complex_modulus(w, G, eta, lam, MU)
+    osc_csv = tmp_path / "osc.csv"
+    osc_csv.write_text("omega_rad_per_s,storage_Pa,loss_Pa\n" + "".join(
+        f"{a:g},{b.real:.9g},{b.imag:.9g}\n" for a, b in zip(w, g, strict=True)))
+    sample = sample_of(["scene=shear_layer", "spring=jeffreys"])
+    for path in (creep_csv, osc_csv):
+        found = fit(sample, read_data(path), ["G", "viscosity", "relaxation_time"])
+        assert found.settings["G"] == pytest.approx(G, rel=0.01), path.name
+        assert found.settings["viscosity"] == pytest.approx(eta, rel=0.01), path.name
+        assert found.settings["relaxation_time"] == pytest.approx(lam, rel=0.01), path.name
+        assert found.rms_relative < 1e-3
+    with pytest.raises(ConfigError, match="columns"):
+        bad = tmp_path / "bad.csv"
+        bad.write_text("a,b\n1,2\n")
+        read_data(bad)
+    with pytest.raises(ConfigError, match="--params k"):
+        fit(sample, read_data(creep_csv), ["k"])
+
+
+def test_fit_command_confirms_a_short_creep(tmp_path):
+    """``fit`` on a Maxwell creep over 1.5 s (G = 1 Pa, lambda = 0.5 s): the fitted law's
+    simulated creep is within 10 % of the data once the gap has started (measured: 3 %)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    t = np.linspace(0.1, 1.5, 15)
+    data = tmp_path / "maxwell.csv"
+    data.write_text("time_s,compliance_per_Pa\n" + "".join(
+        f"{a:g},{b:.9g}\n" for a, b in zip(t, jeffreys_compliance(t, 1.0, 0.0, 0.5, MU),
+                                            strict=True)))
+    done = subprocess.run(
+        [Path(sys.executable).parent / "biofilm-ib-rheology", "fit", str(data),
+         "spring=jeffreys", "spring.G=2", "spring.relaxation_time=1", "--params",
+         "G,relaxation_time", "--dir", "fitted"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert "fitted jeffreys: G=1" in done.stdout
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "fitted" / "fit.csv")
+    assert np.abs(table.simulated_vs_data).max() < 0.10
