@@ -499,7 +499,11 @@ def main(argv: list[str] | None = None) -> None:
                 raise ConfigError("gather: give the sweep folder, one")
             sweep_dir = Path(args.overrides[0])
         else:
-            omega = [float(w) for w in args.omega.split(",")] if args.omega else None
+            try:
+                omega = [float(w) for w in args.omega.split(",")] if args.omega else None
+            except ValueError:
+                raise ConfigError(f"--omega {args.omega}: give angular frequencies (rad/s) "
+                                  f"as numbers, comma-separated") from None
             overrides = rheometer_overrides(args.test, args.overrides, omega, args.cycles,
                                             args.stress, args.until, args.duration)
             sweep_dir = Path(args.dir or f"rheology-{args.test}")

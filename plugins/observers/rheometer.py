@@ -24,7 +24,7 @@ oscillating ceiling ``rheometer_omega`` (rad s-1) and ``rheometer_lid_amplitude`
 stress-controlled one (creep) ``rheometer_stress`` (Pa), ``rheometer_stress_until`` (s) and
 ``rheometer_gap_time`` (s): ``(H - b)^2 / nu``, over which the gap's flow starts up (the
 stress on the plate is the set one from the first step, on the sample it rises over that
-time).  Nothing is computed without a network.
+time).  A scene without a body is refused.
 """
 
 from __future__ import annotations
@@ -66,10 +66,10 @@ class Rheometer(Observer):
                              f"the sample's height")
         sim = run.sim
         net = sim.network
-        self.active = net is not None
         self.series_attrs = {}
-        if not self.active:
-            return
+        if net is None:
+            raise ConfigError("observers.rheometer: the scene has no body; the rheometer "
+                              "measures a sample attached to the floor (shear_layer has one)")
         if sim.grid.kind != CHANNEL:
             raise ConfigError("observers.rheometer: needs a channel (a floor and a moving "
                               "ceiling), not a periodic box")
@@ -107,8 +107,6 @@ class Rheometer(Observer):
                                         "stress for the gap's inertia)")}
 
     def series(self, sim: Simulation) -> dict[str, float]:
-        if not self.active:
-            return {}
         x = sim.state.positions[self.members, 0]
         strain = float(self.slope_weights @ x) - self.initial_slope
         u = sim.state.velocity[0]
@@ -117,8 +115,6 @@ class Rheometer(Observer):
                 "sample_momentum": float(profile @ self.weights)}
 
     def attributes(self, sim: Simulation) -> dict:
-        if not self.active:
-            return {}
         out = {"rheometer_body": self.body, "rheometer_height": self.height,
                "rheometer_particles": int(self.members.size)}
         if isinstance(sim.spec.lid, OscillatingLid):
