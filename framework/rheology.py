@@ -544,9 +544,10 @@ def _report(ds: xr.Dataset, path: Path, figure_path: Path) -> None:
     else:
         for i in range(ds.sizes["run"]):
             J = ds["compliance"].values[i]
+            recovered = float(ds["recovered_fraction"].values[i])
             print(f"run {int(ds.run[i])}: J at the end {J[np.isfinite(J)][-1]:.4g} 1/Pa, "
-                  f"model {ds['model_compliance'].values[i][-1]:.4g}, recovered "
-                  f"{ds['recovered_fraction'].values[i]:.3g}")
+                  f"model {ds['model_compliance'].values[i][-1]:.4g}"
+                  + (f", recovered {recovered:.3g}" if np.isfinite(recovered) else ""))
     print(f"wrote {path} and {figure_path}")
 
 
