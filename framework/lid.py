@@ -68,10 +68,12 @@ class StressLid:
     plane-averaged x velocity of the top row of u-nodes.  ``biofilm_ib.simulation`` steps the
     fluid with a first guess of ``U`` (``plate_velocity``: the top row's velocity at the
     step's start) and then solves for the ``U`` that gives the set stress at the step's end,
-    exactly (``Simulation._free_plate``); the plate's velocity depends on the flow, so it is
-    kept in the State.  Its speed bound (``max_speed``, for the guard and for ``dt: auto``
-    with advection) is that of the plate over a channel of water alone,
-    ``max |stress| H / mu``: a sample in the channel only slows it.
+    exactly (``Simulation._free_plate``); the plate's velocity is then read back from the
+    flow (``plate_velocity`` of the top row).  Its speed bound (``max_speed``, for the guard
+    and for ``dt: auto`` with advection) is that of the plate over a channel of water alone,
+    ``max |stress| H / mu``: a sample in the channel only slows it.  ``implicit`` interpolates
+    its driven step with the first guess of the plate's velocity, so particles within the
+    kernel's reach of the plate (two cells) see that guess; the sample, on the floor, does not.
     """
 
     stress: LidSchedule

@@ -45,7 +45,7 @@ from biofilm_ib.errors import ConfigError
 from biofilm_ib.output import write_atomic
 from biofilm_ib.protocols import member
 from biofilm_ib.registry import default_registry
-from biofilm_ib.sweeps import values
+from biofilm_ib.sweeps import key_of, values
 
 
 @dataclass(frozen=True)
@@ -74,14 +74,19 @@ def phasor(t: np.ndarray, x: np.ndarray, omega: float) -> complex:
     return complex(coef[3], -coef[2])
 
 
+def _require_rheometer(ds: xr.Dataset, what: str) -> None:
+    """A ValueError naming ``what`` unless ``ds`` holds the rheometer's series."""
+    for name in ("sample_strain", "sample_momentum", "ceiling_shear_stress"):
+        if name not in ds:
+            raise ValueError(f"{what}: the result has no '{name}' (run with the metrics and "
+                             f"rheometer observers)")
+
+
 def oscillatory_moduli(ds: xr.Dataset, omega: float | None = None,
                        skip_cycles: int = 1) -> Moduli:
     """``G'`` and ``G''`` from a result of an oscillatory run with the ``rheometer`` observer:
     the whole cycles after the first ``skip_cycles`` (the start-up transient) are fitted."""
-    for name in ("sample_strain", "sample_momentum", "ceiling_shear_stress"):
-        if name not in ds:
-            raise ValueError(f"oscillatory_moduli: the result has no '{name}' (run with the "
-                             f"metrics and rheometer observers)")
+    _require_rheometer(ds, "oscillatory_moduli")
     if omega is None:
         omega = ds.attrs.get("rheometer_omega")
         if omega is None:
@@ -130,10 +135,7 @@ class Creep:
 
 def creep_compliance(ds: xr.Dataset) -> Creep:
     """``J(t)`` from a result of a creep run with the ``rheometer`` observer."""
-    for name in ("sample_strain", "sample_momentum", "ceiling_shear_stress"):
-        if name not in ds:
-            raise ValueError(f"creep_compliance: the result has no '{name}' (run with the "
-                             f"metrics and rheometer observers)")
+    _require_rheometer(ds, "creep_compliance")
     if "rheometer_stress" not in ds.attrs:
         raise ValueError("creep_compliance: the result is not of a stress-controlled ceiling "
                          "(scene.lid.stress)")
@@ -207,9 +209,9 @@ def rheometer_overrides(kind: str, overrides: list[str], omega: list[float] | No
     """The overrides of a rheometer test as one Hydra sweep: ``shear_layer`` unless the user
     names a scene, the ``rheometer`` observer, and the ceiling of the test (a frequency sweep
     of ``cycles`` periods each, or a stress applied until ``until`` in a run of ``duration``)."""
-    keys = {o.split("=", 1)[0].lstrip("+~") for o in overrides}
+    keys = {key_of(o) for o in overrides}
     out = [] if "scene" in keys else ["scene=shear_layer"]
-    out += [o for o in INSTRUMENT if o.split("=", 1)[0].lstrip("+") not in keys]
+    out += [o for o in INSTRUMENT if key_of(o) not in keys]
     if kind == OSCILLATION:
         if not omega or any(not w > 0 for w in omega):
             raise ConfigError(f"--omega {omega}: give one or more angular frequencies > 0 "
@@ -263,16 +265,6 @@ def sample_of(overrides: list[str]) -> Sample:
                   mu=spec.fluid.rho * spec.fluid.nu)
 
 
-def _law_and_fluid(overrides: list[str]):
-    """The sample's spring law name, the law built, and the fluid's viscosity."""
-    sample = sample_of(overrides)
-    return sample.law, sample.build({}), sample.mu
-
-
-def _model(law) -> Callable[[np.ndarray], np.ndarray] | None:
-    return member(law, "spring", "complex_modulus")
-
-
 def gather(sweep_dir: str | os.PathLike) -> xr.Dataset:
     """One Dataset of a rheometer sweep folder: the moduli over ``frequency`` (oscillation) or
     the compliance over ``time`` (creep), with the law's continuum model beside them, the
@@ -289,8 +281,9 @@ def gather(sweep_dir: str | os.PathLike) -> xr.Dataset:
             rows.append(row)
             series.append(None)
             continue
-        name, law, mu = _law_and_fluid(overrides)
-        row.update(law=name, mu=mu, model=_model(law))
+        sample = sample_of(overrides)
+        row.update(law=sample.law, mu=sample.mu,
+                   model=member(sample.build({}), "spring", "complex_modulus"))
         rows.append(row)
         series.append(ds)
     kinds = {OSCILLATION if "rheometer_omega" in ds.attrs else CREEP

@@ -183,10 +183,9 @@ class Simulation:
         self.last_step: StepReport | None = None
         self._weights: tuple[np.ndarray, SpreadingOperator] | None = None
         self._landing: float | None = None
-        #: (step, velocity) of a stress-controlled ceiling's plate over the step under way
-        self._plate: tuple[int, float] | None = None
-        #: (dt, phi): the plane-averaged response to the plate (``_plate_response``)
-        self._phi: tuple[float, np.ndarray] | None = None
+        #: dt -> phi: the plane-averaged response to the plate (``_plate_response``); a few
+        #: steps, the ones shortened to land on an output time among them
+        self._phi: dict[float, np.ndarray] = {}
         self._state_forces: tuple | None = None
         #: a signal that asked the run to stop (``stop_between_steps``), or None
         self.stop_signal: int | None = None
@@ -214,21 +213,15 @@ class Simulation:
 
     # --- the phases ------------------------------------------------------------------------
     def lid(self, t: float) -> float:
-        """Ceiling velocity at ``t`` (m/s).  A stress-controlled ceiling's is the plate's
-        velocity over the last step at the State's time, and after it the plate's velocity
-        over the step under way: set by the step's last ``fluid_step`` (``_free_plate``), and
-        before that its first guess (``StressLid.plate_velocity``, from the flow at the
-        step's start)."""
+        """Ceiling velocity at ``t`` (m/s).  A stress-controlled ceiling's follows from the
+        flow: the plate's velocity at which the stress on it is the set one at ``t``, given
+        the State's top row (``StressLid.plate_velocity``).  At the State's time that is the
+        plate's velocity (each step's flow meets the stress condition, ``fluid_step``); for
+        the step under way it is the first guess ``fluid_step`` corrects."""
         lid = self.spec.lid
-        if not isinstance(lid, StressLid):
-            return lid(t)
-        state = self.state
-        if t <= state.t + TIME_TOLERANCE * self.dt:
-            return 0.0 if state.lid_velocity is None else state.lid_velocity
-        if self._plate is None or self._plate[0] != state.step:
-            u_top = float(np.mean(state.velocity[0][-1]))
-            self._plate = (state.step, lid.plate_velocity(u_top, t))
-        return self._plate[1]
+        if isinstance(lid, StressLid):
+            return lid.plate_velocity(float(np.mean(self.state.velocity[0][-1])), t)
+        return lid(t)
 
     def weights(self, positions: np.ndarray) -> SpreadingOperator:
         """The spreading/interpolation operator at ``positions``, built once per array."""
@@ -286,8 +279,8 @@ class Simulation:
         from rest, walls at rest: the linear part of the fluid step (no advection, no lid), so
         that ``fluid_step(u, f) = fluid_step(u, None) + fluid_response(f)``."""
         response = self.solver.step(self.grid.zero_velocity(), force, 0.0, dt)
-        if isinstance(self.spec.lid, StressLid):
-            return self._free_plate_response(response, dt)
+        if isinstance(self.spec.lid, StressLid):  # the force moves the plate too, at no stress
+            self._free_plate(response, 0.0, 0.0, dt)
         return response
 
     def state_forces(self) -> ForceEvaluation:
@@ -314,20 +307,21 @@ class Simulation:
         guess = self.lid(t)
         new = self.solver.step(velocity, force, guess, dt)
         if isinstance(self.spec.lid, StressLid):
-            self._plate = (self.state.step, self._free_plate(new, guess, self.spec.lid.stress(t),
-                                                             dt))
+            self._free_plate(new, guess, self.spec.lid.stress(t), dt)
         return new
 
     def _plate_response(self, dt: float) -> np.ndarray:
         """``phi(z)``: the plane-averaged x velocity one first-order step gives from rest with
-        the ceiling at 1 m/s (no force), on the u-nodes' rows; cached per ``dt``."""
-        if self._phi is None or self._phi[0] != dt:
+        the ceiling at 1 m/s (no force), on the u-nodes' rows; kept per ``dt``."""
+        if dt not in self._phi:
+            if len(self._phi) > 8:  # landing steps of many lengths: keep the recent ones
+                self._phi.clear()
             u = self.solver.step(self.grid.zero_velocity(), None, 1.0, dt)[0]
-            self._phi = (dt, u.mean(axis=tuple(range(1, u.ndim))))
-        return self._phi[1]
+            self._phi[dt] = u.mean(axis=tuple(range(1, u.ndim)))
+        return self._phi[dt]
 
     def _free_plate(self, velocity: tuple[np.ndarray, ...], guess: float, stress: float,
-                    dt: float) -> float:
+                    dt: float) -> None:
         """Move the plate of a stress-controlled ceiling to the velocity ``U`` at which the
         fluid's stress on it, ``mu (U - u_top) / (h / 2)``, is ``stress`` (Pa) at the step's
         end, and correct ``velocity`` (stepped with the plate at ``guess``) in place.
@@ -337,7 +331,9 @@ class Simulation:
         velocity: changing the plate from ``guess`` to ``U`` adds ``(U - guess) phi(z)``
         (``_plate_response``), an x-uniform, divergence-free field.  The stress condition is
         then one linear equation for ``U``.  With advection (explicit, on the old flow) this
-        stays exact."""
+        stays exact.  The condition is linear, so a step's flow made of several such solves
+        (``implicit``: the driven step less the responses) meets it too, and the plate's
+        velocity is read back from the flow (``lid``)."""
         lid = self.spec.lid
         phi = self._plate_response(dt)
         top = float(np.mean(velocity[0][-1]))
@@ -345,14 +341,6 @@ class Simulation:
         shape = [1] * self.grid.dim
         shape[0] = phi.size
         velocity[0][...] += ((plate - guess) * phi).reshape(shape)
-        return plate
-
-    def _free_plate_response(self, velocity: tuple[np.ndarray, ...], dt: float
-                             ) -> tuple[np.ndarray, ...]:
-        """``fluid_response`` under a stress-controlled ceiling: a force moves the plate too
-        (at no added stress)."""
-        self._free_plate(velocity, 0.0, 0.0, dt)
-        return velocity
 
     def fluid_centred_step(self, velocity: tuple[np.ndarray, ...],
                            force: tuple[np.ndarray, ...] | None,
@@ -422,11 +410,6 @@ class Simulation:
         dt = self.step_size()
         report = self.integrator.step(self, dt)
         state = self.state
-        if isinstance(self.spec.lid, StressLid):
-            # the step's flow meets the stress condition (each fluid solve of it does, and
-            # the condition is linear), so the plate's velocity follows from the flow
-            state.lid_velocity = self.spec.lid.plate_velocity(
-                float(np.mean(state.velocity[0][-1])), state.t + dt)
         state.step += 1
         if self._landing is not None:
             state.clock = (self._landing, state.step)

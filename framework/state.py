@@ -45,8 +45,6 @@ class State:
     ``clock`` is the (time, step) of the last step shortened to land on an output time (or of
     the start): the time is ``clock[0] + (step - clock[1]) dt``, so that full steps give
     times that are exact multiples of ``dt`` from there, whatever observers a run has.
-    ``lid_velocity`` is the plate's velocity of a stress-controlled ceiling
-    (``biofilm_ib.lid.StressLid``), which depends on the flow.
     """
 
     t: float
@@ -58,8 +56,6 @@ class State:
     rng: np.random.Generator
     integrator: dict[str, np.ndarray] = field(default_factory=dict)
     clock: tuple[float, int] = (0.0, 0)
-    #: a stress-controlled ceiling's velocity over the last step (m/s); None for the others
-    lid_velocity: float | None = None
 
 
 def encode(tree: Any) -> tuple[Any, dict[str, np.ndarray]]:

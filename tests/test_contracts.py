@@ -459,8 +459,8 @@ OBSERVER_SCENES = {
                   "dt=5e-4", "duration=0.01"], 10),
     # links break at 0.07 s and at 0.15 s, when the block splits: events before step 155
     "detachment": (_shear_apart("force", {"strain": 0.5}, duration=0.17), 155),
-    # a layer on the floor under a stress-controlled ceiling: the plate's velocity, which
-    # depends on the flow, comes back from the checkpoint too
+    # a layer on the floor under a stress-controlled ceiling: the plate's velocity, read
+    # from the flow, is the same after a resume
     "rheometer": (["scene=shear_layer", "scene.lid.U=null", "scene.lid.stress=0.01",
                    "duration=0.02", "dt=5e-4"], 20),
 }
