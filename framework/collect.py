@@ -379,12 +379,12 @@ def _summary(ds: xr.Dataset) -> pd.DataFrame:
             (eroded if kind == "erosion" else sloughed)[position[run]] += mass
     out["eroded_fraction"] = eroded
     out["sloughed_fraction"] = sloughed
-    anchor = [name for name in ds.data_vars if name.startswith("anchor_force_")]
-    if anchor:
-        magnitude = np.sqrt(sum(ds[name].values ** 2 for name in anchor))
-        out["peak_anchor_force"] = np.nanmax(np.where(np.isnan(magnitude), -np.inf,
-                                                      magnitude), axis=1)
-        out.loc[np.isinf(out["peak_anchor_force"]), "peak_anchor_force"] = np.nan
+    for suffix in ["", *(f"_{body}" for body in bodies)]:  # the floor's, then each body's
+        anchor = [f"anchor_force_{a}{suffix}" for a in "xyz" if f"anchor_force_{a}{suffix}" in ds]
+        if anchor:
+            magnitude = np.sqrt(sum(ds[name].values ** 2 for name in anchor))
+            peak = np.nanmax(np.where(np.isnan(magnitude), -np.inf, magnitude), axis=1)
+            out[f"peak_anchor_force{suffix}"] = np.where(np.isinf(peak), np.nan, peak)
     if "wall_clock_seconds" in ds:
         out["wall_clock_seconds"] = ds["wall_clock_seconds"].values
     if "end_time" in ds:  # where a run that never detached is censored (biofilm_ib.ensemble)
@@ -402,7 +402,8 @@ def to_frame(ds: xr.Dataset, at: str = "final") -> pd.DataFrame:
     ``detachment_time_NAME`` (s) and ``detached_fraction_NAME``, ``eroded_fraction`` and
     ``sloughed_fraction`` (mass fractions of the attached biomass lost to the floor as erosion
     and as sloughing),
-    ``peak_anchor_force`` (N/m in 2D, N in 3D), ``broken_links``, ``wall_clock_seconds``,
+    ``peak_anchor_force`` (N/m in 2D, N in 3D; per attached body ``peak_anchor_force_NAME``
+    where the runs recorded it), ``broken_links``, ``wall_clock_seconds``,
     ``end_time`` (s, the time the run reached)),
     or one row per run and sample time (``at="all"``: the settings and every time series)."""
     ds = in_seconds(ds)  # a sweep.nc opened with xarray's defaults has its time axes as dates

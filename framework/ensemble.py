@@ -38,6 +38,13 @@ Statistics (the level is ``1 - alpha``, 95 % by default):
   that detached* (conditional on detaching: biased low when runs are censored; the median counts
   them), and of the final broken-link count and detached mass fraction of the complete runs.
 
+- the **time-to-failure law** across parameter points, ``log T = a + b log(load) + sigma Z``
+  (a lognormal accelerated-failure-time model, Kalbfleisch & Prentice 2002, ch. 3), fitted by
+  maximum likelihood with the censored runs entering through ``1 - Phi``, its covariance the
+  inverse observed information, and the load of a given median (for example the one whose
+  median detachment time is a measured one) with its delta-method interval:
+  ``failure_law``, ``lognormal_failure_law``.
+
 ``summary`` gives the table, ``figure`` the survival curves and the detachment times against
 the swept load.  Both take a collected sweep (``biofilm_ib.collect``) or its one-row-per-run
 table with an ``end_time`` column (``biofilm_ib.to_frame`` and the run's ``end_time``).
@@ -53,6 +60,7 @@ Analysis, 2nd ed., Springer.  Wilson, E. B. (1927) JASA 22, 209-212.  Brown, L. 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -60,14 +68,16 @@ import xarray as xr
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from numpy.typing import ArrayLike
+from scipy.optimize import minimize
 from scipy.stats import norm
 
 from biofilm_ib.cf import in_seconds
 from biofilm_ib.collect import COMPLETE, FAILED, INCOMPLETE, MISSING, to_frame
 from biofilm_ib.plots import _palette, _value_text
 
-__all__ = ["ANY", "REPLICATE_KEYS", "figure", "kaplan_meier", "median_survival_time",
-           "runs_table", "summary", "wilson_interval"]
+__all__ = ["ANY", "REPLICATE_KEYS", "FailureLaw", "failure_law", "figure", "kaplan_meier",
+           "lognormal_failure_law", "median_survival_time", "runs_table", "summary",
+           "wilson_interval"]
 
 #: swept settings that repeat a parameter point rather than make a new one
 REPLICATE_KEYS = ("seed", "scene.network.seed")
@@ -258,10 +268,13 @@ def _statistics(rows: pd.DataFrame, body: str, alpha: float) -> dict[str, float]
         if _columns(body)[1] in rows else np.full(n, np.nan)
     links = rows["broken_links"].to_numpy(dtype=float)[complete] \
         if body == ANY and "broken_links" in rows else np.full(n, np.nan)
+    force_column = "peak_anchor_force" + ("" if body == ANY else f"_{body}")
+    force = rows[force_column].to_numpy(dtype=float)[complete] \
+        if force_column in rows else np.full(n, np.nan)
     end = rows["end_time"].to_numpy(dtype=float)[complete]
     spread = {name: pd.Series(values, dtype=float) for name, values in
               (("time", times[detached]), ("broken_links", links),
-               ("detached_fraction", fraction))}
+               ("detached_fraction", fraction), ("peak_anchor_force", force))}
     return {
         "runs": len(rows), "complete": n,
         **{s: int(np.count_nonzero(status == s)) for s in (FAILED, INCOMPLETE, MISSING)},
@@ -276,6 +289,8 @@ def _statistics(rows: pd.DataFrame, body: str, alpha: float) -> dict[str, float]
         "broken_links_std": spread["broken_links"].std(),
         "detached_fraction_mean": spread["detached_fraction"].mean(),
         "detached_fraction_std": spread["detached_fraction"].std(),
+        "peak_anchor_force_mean": spread["peak_anchor_force"].mean(),
+        "peak_anchor_force_std": spread["peak_anchor_force"].std(),
     }
 
 
@@ -304,7 +319,10 @@ def summary(data: xr.Dataset | pd.DataFrame, by: str | Sequence[str] | None = No
     ``_max`` (s), the complete runs' reach (the censoring times); ``broken_links_mean`` /
     ``_std`` (``"any"`` rows only, NaN on a body's: links are counted per run) and
     ``detached_fraction_mean`` / ``_std`` (the final detached mass fraction; a body's own on its
-    rows).  Intervals are at level ``1 - alpha``; the methods are in the module docstring.
+    rows); ``peak_anchor_force_mean`` / ``_std`` (N/m in 2D, N in 3D: the largest force the
+    anchors passed to the floor in a run, a body's own anchors on its rows, NaN where the runs
+    did not record it).  Intervals are at level ``1 - alpha``; the methods are in the module
+    docstring.
     """
     frame, swept = runs_table(data)
     keys = _point_keys(swept, frame, by)
@@ -314,6 +332,134 @@ def summary(data: xr.Dataset | pd.DataFrame, by: str | Sequence[str] | None = No
             rows.append({**dict(zip(keys, key, strict=True)), "body": body,
                          **_statistics(runs, body, alpha)})
     return pd.DataFrame(rows)
+
+
+# --- the time-to-failure law ------------------------------------------------------------------
+@dataclass(frozen=True)
+class FailureLaw:
+    """A lognormal accelerated-failure-time fit, ``log T = a + b log(load) + sigma Z`` with
+    ``Z`` standard normal: the median detachment time is ``exp(a) load**b`` (s; ``load`` in the
+    units of the swept setting), its spread ``sigma`` on the log scale.
+
+    ``covariance`` is that of ``(a, b, log sigma)``, the inverse of the observed information at
+    the maximum.  ``runs``, ``detached``: the sample it was fitted to."""
+
+    a: float
+    b: float
+    sigma: float
+    covariance: np.ndarray
+    runs: int
+    detached: int
+
+    def median(self, load: ArrayLike) -> np.ndarray:
+        """The median detachment time (s) at ``load``."""
+        return np.exp(self.a + self.b * np.log(np.asarray(load, dtype=float)))
+
+    def load_at(self, median_time: float, alpha: float = 0.05) -> tuple[float, float, float]:
+        """(load, lower, upper): the load whose median detachment time is ``median_time`` (s),
+        with its ``1 - alpha`` interval by the delta method on the log scale: ``x = (log T -
+        a) / b`` has the gradient ``(-1 / b, -x / b)`` in ``(a, b)``."""
+        x = (np.log(median_time) - self.a) / self.b
+        gradient = np.array([-1.0 / self.b, -x / self.b])
+        se = float(np.sqrt(gradient @ self.covariance[:2, :2] @ gradient))
+        z = _z(alpha)
+        return float(np.exp(x)), float(np.exp(x - z * se)), float(np.exp(x + z * se))
+
+    def interval(self, name: str, alpha: float = 0.05) -> tuple[float, float]:
+        """The Wald interval of ``a``, ``b`` or ``sigma`` (this one from ``log sigma``'s)."""
+        index = {"a": 0, "b": 1, "sigma": 2}[name]
+        se = float(np.sqrt(self.covariance[index, index]))
+        z = _z(alpha)
+        centre = np.log(self.sigma) if name == "sigma" else getattr(self, name)
+        low, high = centre - z * se, centre + z * se
+        return (float(np.exp(low)), float(np.exp(high))) if name == "sigma" \
+            else (float(low), float(high))
+
+
+def _log_likelihood(theta: np.ndarray, x: np.ndarray, y: np.ndarray,
+                    detached: np.ndarray) -> float:
+    """The lognormal log-likelihood of log-times ``y`` (the Jacobian ``-y`` of the detached
+    left out: it does not depend on the parameters)."""
+    a, b, log_sigma = theta
+    z = (y - a - b * x) / np.exp(log_sigma)
+    return float(np.sum(norm.logpdf(z[detached]) - log_sigma) + np.sum(norm.logsf(z[~detached])))
+
+
+def _hessian(f, theta: np.ndarray, step: float = 1e-4) -> np.ndarray:
+    """The central-difference Hessian of ``f`` at ``theta`` (``step`` relative, at least
+    absolute ``step``)."""
+    n = theta.size
+    h = step * np.maximum(1.0, np.abs(theta))
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            ei, ej = np.eye(n)[i] * h[i], np.eye(n)[j] * h[j]
+            out[i, j] = (f(theta + ei + ej) - f(theta + ei - ej) - f(theta - ei + ej)
+                         + f(theta - ei - ej)) / (4 * h[i] * h[j])
+    return out
+
+
+def lognormal_failure_law(times: ArrayLike, detached: ArrayLike, load: ArrayLike | None = None
+                          ) -> FailureLaw:
+    """The maximum-likelihood lognormal accelerated-failure-time law of detachment times
+    (Kalbfleisch & Prentice 2002, ch. 3 and 5), right-censored runs included.
+
+    ``times`` (s): each run's detachment time, or the time a run that never detached reached
+    (``detached`` False: it enters through the probability of lasting that long, ``1 - Phi``);
+    ``load``: each run's load (a positive setting, for example ``spring.G`` or ``scene.lid.U``),
+    or None for one sample (then ``b`` is 0, fixed).  Needs detached runs, and with a load at
+    least two distinct loads among them."""
+    t = np.asarray(times, dtype=float).ravel()
+    d = np.asarray(detached, dtype=bool).ravel()
+    fixed = load is None
+    x = np.zeros_like(t) if fixed else np.asarray(load, dtype=float).ravel()
+    if not (t.shape == d.shape == x.shape):
+        raise ValueError(f"lognormal_failure_law: {t.size} times, {d.size} detached flags and "
+                         f"{x.size} loads")
+    if np.any(t <= 0) or not np.all(np.isfinite(t)):
+        raise ValueError("lognormal_failure_law: every time must be finite and > 0")
+    if not fixed:
+        if np.any(x <= 0):
+            raise ValueError("lognormal_failure_law: every load must be > 0 (a power law)")
+        x = np.log(x)
+    if d.sum() < 2 or (not fixed and np.unique(x[d]).size < 2):
+        raise ValueError(f"lognormal_failure_law: {int(d.sum())} detached runs at "
+                         f"{np.unique(x[d]).size} loads; the law needs at least two of each "
+                         f"(one with load=None)")
+    y = np.log(t)
+    design = np.column_stack([np.ones_like(x), x])[:, :1 if fixed else 2]
+    start, *_ = np.linalg.lstsq(design[d], y[d], rcond=None)  # the detached runs alone
+    spread = np.std(y[d] - design[d] @ start)
+    theta0 = np.r_[start, np.log(max(spread, 1e-3))]  # (a, [b,] log sigma)
+
+    def full(theta: np.ndarray) -> np.ndarray:
+        return np.r_[theta[0], 0.0, theta[1]] if fixed else theta
+
+    def negative(theta: np.ndarray) -> float:
+        return -_log_likelihood(full(theta), x, y, d)
+
+    best = minimize(negative, theta0, method="BFGS", options={"gtol": 1e-9})
+    information = _hessian(negative, best.x)
+    covariance = np.linalg.inv(information)
+    if fixed:
+        covariance = np.array([[covariance[0, 0], 0.0, covariance[0, 1]], [0.0, 0.0, 0.0],
+                               [covariance[1, 0], 0.0, covariance[1, 1]]])
+    a, b, log_sigma = full(best.x)
+    return FailureLaw(a=float(a), b=float(b), sigma=float(np.exp(log_sigma)),
+                      covariance=covariance, runs=int(t.size), detached=int(d.sum()))
+
+
+def failure_law(data: xr.Dataset | pd.DataFrame, load: str, body: str = ANY) -> FailureLaw:
+    """``lognormal_failure_law`` of an ensemble's complete runs against the setting ``load``
+    (the runs that never detached censored at their ``end_time``; ``body`` as in
+    ``summary``)."""
+    frame, _ = runs_table(data)
+    if load not in frame.columns:
+        raise ValueError(f"load={load!r}: not a column of the runs' table")
+    if body not in _bodies(frame):
+        raise ValueError(f"body={body!r}: allowed are {', '.join(_bodies(frame))}")
+    complete, times, detached = _observed(frame, body)
+    return lognormal_failure_law(times, detached, frame[load].to_numpy(dtype=float)[complete])
 
 
 # --- the figure -------------------------------------------------------------------------------

@@ -125,3 +125,33 @@ def test_the_momentum_budget_of_the_walls_closes_at_steady_state():
     assert floor + anchor + wall == pytest.approx(ceiling, rel=0.01)
     assert abs(wall) > 0.03 * abs(anchor + wall)
     assert floor + anchor != pytest.approx(ceiling, rel=0.01)
+
+
+def test_each_attached_body_s_anchor_force_is_its_own_share_of_the_floor_s():
+    """With several attached bodies each gets its anchors' force: the shares add up to the
+    total (the same sum, split; float rounding only), and a body cut from its anchors passes
+    nothing to the floor while the others' shares do not change."""
+    cfg = biofilm_ib.compose(["scene=streamer", "duration=1e-3", "observers.figure=false",
+                              "observers.progress=false"])
+    sim = biofilm_ib.make_simulation(cfg)
+    run = RunContext(sim=sim, outdir=None, config_text="", registry=default_registry())
+    sim.observers = build_observers(sim.spec, run, default_registry(), progress=False)
+    for observer in sim.observers:
+        observer.start(sim, resumed=False)
+    det = next(o for o in sim.observers if o.name == "detachment")
+    shifted = sim.state.positions.copy()
+    shifted[:, 0] += 1e-7  # every anchor link stretched: nonzero forces
+    sim.state.positions = shifted
+    net, axes = sim.network, sim.grid.axis_names
+    before = det.series(sim)
+    for a in axes:
+        shares = [before[f"anchor_force_{a}_{b}"] for b in ("streamer", "left", "right")]
+        assert sum(shares) == pytest.approx(before[f"anchor_force_{a}"], rel=1e-12, abs=1e-30)
+    assert before["anchor_force_x_left"] != 0.0
+    left = net.link_body == net.body_names.index("left")
+    _cut(sim, net.anchor_links & left)
+    det.observe(sim)
+    after = det.series(sim)
+    assert after["anchor_force_x_left"] == 0.0 and after["anchor_force_z_left"] == 0.0
+    for b in ("streamer", "right"):
+        assert after[f"anchor_force_x_{b}"] == before[f"anchor_force_x_{b}"]

@@ -17,6 +17,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 from matplotlib.collections import PathCollection
+from scipy import optimize, stats
 from scipy.stats import binomtest
 
 from biofilm_ib import ensemble
@@ -133,6 +134,7 @@ def _table() -> pd.DataFrame:
     frame.insert(frame.columns.get_loc("status") + 1, "error", "")
     frame["detached_fraction_left"] = frame["detached_fraction"]
     frame["detached_fraction_right"] = frame["detached_fraction"] / 2
+    frame["peak_anchor_force_left"] = frame["broken_links"] * 1e-9
     return frame
 
 
@@ -179,6 +181,10 @@ def test_each_body_gets_its_own_rows():
     assert np.isnan(right.median_time) and right.median_time_upper == np.inf
     assert np.isnan(left.broken_links_mean)  # links are the run's, on its "any" row
     assert right.detached_fraction_mean == pytest.approx(0.7 / 3)
+    # a body's own anchors' peak force, over the complete runs only; NaN where not recorded
+    assert left.peak_anchor_force_mean == pytest.approx(140e-9)
+    assert left.peak_anchor_force_std == pytest.approx(np.std([100e-9, 300e-9, 20e-9], ddof=1))
+    assert np.isnan(right.peak_anchor_force_mean)
 
 
 def test_grouping_can_be_chosen_and_bad_input_is_one_line():
@@ -265,3 +271,68 @@ def test_a_real_ensemble_gives_its_table_and_figure(real_ensemble, tmp_path, cap
         again = ensemble.summary(ds).set_index("scene.lid.U")
         assert ensemble.figure(ds).axes[1].get_xlabel() == "scene.lid.U"
     pd.testing.assert_frame_equal(again, table, check_dtype=False)
+
+
+def _lognormal_sample():
+    """30 runs at three loads, log T = 1 - 3 log G + 0.5 Z."""
+    rng = np.random.default_rng(1)
+    load = np.repeat([0.9, 1.0, 1.1], 10)
+    return load, np.exp(1.0 - 3.0 * np.log(load) + 0.5 * rng.standard_normal(load.size))
+
+
+def test_the_failure_law_without_censoring_is_least_squares_on_the_log_times():
+    """Exact identities of the normal linear model: the maximum-likelihood (a, b) are the
+    least-squares fit of log T on log G, sigma the root mean square residual (divided by n),
+    and the observed information's inverse is sigma^2 (X^T X)^-1 for (a, b) and 1 / 2n for
+    log sigma.  The tolerances are the optimiser's (gradient 1e-9) and the finite-difference
+    Hessian's (relative step 1e-4: error ~1e-8)."""
+    load, times = _lognormal_sample()
+    law = ensemble.lognormal_failure_law(times, np.ones(times.size, dtype=bool), load)
+    design = np.column_stack([np.ones(load.size), np.log(load)])
+    beta, residual, *_ = np.linalg.lstsq(design, np.log(times), rcond=None)
+    assert (law.a, law.b) == pytest.approx(tuple(beta), rel=1e-7)
+    assert law.sigma == pytest.approx(np.sqrt(residual[0] / load.size), rel=1e-7)
+    np.testing.assert_allclose(law.covariance[:2, :2],
+                               law.sigma**2 * np.linalg.inv(design.T @ design), rtol=1e-5)
+    assert law.covariance[2, 2] == pytest.approx(1 / (2 * load.size), rel=1e-5)
+    # the load of a given median inverts the median
+    found, low, high = law.load_at(float(law.median(1.05)))
+    assert found == pytest.approx(1.05) and low < found < high
+
+
+def test_the_failure_law_counts_censored_runs_as_scipy_s_censored_fit_does():
+    """One sample (no load), right-censored at 3 s: the same maximum as scipy's own censored
+    lognormal fit (stats.lognorm.fit of CensoredData: its own likelihood and optimiser, the
+    Nelder-Mead simplex, here with tolerances tightened from its default 1e-4, which stops
+    3e-5 short of the maximum; agreement 1e-6 is then the simplex's)."""
+    _, times = _lognormal_sample()
+    detached = times < 3.0
+    ended = np.minimum(times, 3.0)
+    assert 0 < (~detached).sum() < times.size
+    law = ensemble.lognormal_failure_law(ended, detached)
+
+    def simplex(func, x0, args=(), disp=0):
+        return optimize.fmin(func, x0, args=args, xtol=1e-12, ftol=1e-14, maxiter=20_000,
+                             disp=0)
+
+    shape, _, scale = stats.lognorm.fit(
+        stats.CensoredData(uncensored=ended[detached], right=ended[~detached]), floc=0,
+        optimizer=simplex)
+    assert law.sigma == pytest.approx(shape, rel=1e-6)
+    assert np.exp(law.a) == pytest.approx(scale, rel=1e-6)
+    assert law.b == 0.0
+    # dropping the censored runs instead biases the median low
+    dropped = ensemble.lognormal_failure_law(ended[detached], np.ones(detached.sum(), bool))
+    assert np.exp(dropped.a) < 0.95 * np.exp(law.a)
+
+
+def test_the_failure_law_of_a_table_and_its_one_line_errors():
+    frame = _table()
+    with pytest.raises(ValueError, match="load='spring.X'"):
+        ensemble.failure_law(frame, "spring.X")
+    with pytest.raises(ValueError, match="body='top': allowed are any, left, right"):
+        ensemble.failure_law(frame, "spring.G", body="top")
+    with pytest.raises(ValueError, match="2 detached runs at 1 loads"):
+        ensemble.failure_law(frame, "spring.G")  # every detachment is at G = 1
+    with pytest.raises(ValueError, match="every load must be > 0"):
+        ensemble.lognormal_failure_law([1.0, 2.0], [True, True], [0.0, 1.0])

@@ -93,6 +93,7 @@ def test_to_frame_has_each_attached_body_s_detachment(tmp_path):
     for body in ("streamer", "left", "right"):
         assert final[f"detachment_time_{body}"].isna().all()
         assert final[f"detached_fraction_{body}"].tolist() == [0.0, 0.0]
+        assert (final[f"peak_anchor_force_{body}"] > 0).all()  # the flow's load on its anchors
     with xr.open_dataset(tmp_path / "sweep" / "1" / "result.nc", **OPEN) as one:
         assert final.loc[1, "detached_fraction_left"] == float(one.detached_fraction_left[-1])
 

@@ -21,8 +21,10 @@ floor; free bodies are not counted: a scene without attached biomass reads 0) an
 anchor links exert on the floor, ``anchor_force_x`` and ``anchor_force_z`` (``_y`` too in 3D).
 ``first_detachment_time`` is the time of the first event of origin ``floor`` (NaN if none).
 With several attached bodies each also gets ``detached_fraction_NAME`` (of its own attached
-biomass) and ``detachment_time_NAME``, the time by which it had lost 90 % of it: "fully
-detached" but for the few particles a broken body leaves on its anchors (NaN if never).
+biomass), ``anchor_force_X_NAME`` (the force its own anchor links exert on the floor: the
+load it passes to the floor, what another body's impact adds to) and ``detachment_time_NAME``,
+the time by which it had lost 90 % of it: "fully detached" but for the few particles a broken
+body leaves on its anchors (NaN if never).
 """
 
 from __future__ import annotations
@@ -78,6 +80,16 @@ class Detachment(Observer):
             self.series_attrs[f"detached_fraction_{name}"] = (
                 "1", f"fraction of the body '{name}' attached at t = 0 that has no path of "
                      f"intact links to the floor")
+            for a in axes:
+                self.series_attrs[f"anchor_force_{a}_{name}"] = (
+                    "N m-1", f"{a} component of the force the anchor links of '{name}' exert on "
+                             f"the floor (per unit depth in 2D; N in 3D)")
+        #: each anchor point's body, for the per-body anchor forces
+        self._anchor_body = None
+        if self.bodies:
+            anchored = net.anchor_links
+            self._anchor_body = np.empty(net.anchors.shape[0], dtype=np.int64)
+            self._anchor_body[net.link_j[anchored] - net.n_particles] = net.link_body[anchored]
         self.body_times: dict[str, float] = {name: float("nan") for name in self.bodies}
         self.events: list[dict] = []
         self.labels = self.attached = None
@@ -156,11 +168,15 @@ class Detachment(Observer):
         out["detached_fraction"] = lost / self.initially_attached if self.initially_attached \
             else 0.0
         net = sim.network
-        anchor = sim.state_forces().point_forces(net)[net.n_particles:].sum(axis=0)
-        for a, value in zip(sim.grid.axis_names, anchor, strict=True):
+        per_anchor = sim.state_forces().point_forces(net)[net.n_particles:]
+        for a, value in zip(sim.grid.axis_names, per_anchor.sum(axis=0), strict=True):
             out[f"anchor_force_{a}"] = float(value)
         for name, fraction in self._body_fractions().items():
             out[f"detached_fraction_{name}"] = fraction
+        for name in self.bodies:
+            mine = per_anchor[self._anchor_body == net.body_names.index(name)].sum(axis=0)
+            for a, value in zip(sim.grid.axis_names, mine, strict=True):
+                out[f"anchor_force_{a}_{name}"] = float(value)
         return out
 
     def contribution(self, sim: Simulation) -> xr.Dataset:
