@@ -1,0 +1,210 @@
+"""The mushroom's detachment as a measured distribution (Figure 4 of Alpkvist & Klapper).
+
+The 3D mushroom scene (``scene=mushroom``: the mushroom and the small colony downstream, 6 s of
+the paper's 1 mm/s ceiling) repeated over ten seeds of the network's random perturbation at
+each of several network moduli, its G the calibrated modulus of this network (the constant
+C = 1.4403 measured for the mushroom's 3D network, cutoff 1.6, ``studies/calibration``), and the
+convergence of the detachment time in dt and in h:
+
+- ``coarse``: G = 0.95, 1.05, 1.15 Pa x seeds 0-9 on the 64 x 32 x 32 grid at dt = 1 ms;
+- ``dt``: the same grid at dt = 0.5 ms, G = ``--convergence-G``, seeds 0-9;
+- ``fine``: 96 x 48 x 48 with the network refined with the grid (d0 = 5.867 um: d0 / h held
+  at 0.939, the same material and the same C), dt = 1 ms, G = ``--convergence-G``, seeds 0-9.
+
+Each part is an ordinary multirun (``configs/hydra/launcher``: joblib here, ``--launcher
+slurm`` on a cluster) into ``studies/detachment/runs/PART``; a part's complete runs are skipped
+when the command is run again, an interrupted one resumes from its checkpoint.  Then the
+ensembles are gathered (``biofilm_ib.collect``) and summarised (``biofilm_ib.ensemble``) into
+``mushroom.md`` / ``mushroom.csv`` (a row per part, G and body), ``mushroom_runs.csv`` (a row
+per run), ``mushroom.png`` (survival curves and times against G) and
+``mushroom_convergence.png`` (the parts side by side at ``--convergence-G``); the lognormal
+time-to-failure law of the mushroom's detachment is fitted to the ``coarse`` part, and from it
+the threshold (the G at which half the runs detach within the 6 s) and the calibrated G (the
+one whose median detachment time is the paper's 5.67 s)::
+
+    .venv/bin/python studies/detachment/ensemble.py                    # coarse, dt (about 2 h)
+    .venv/bin/python studies/detachment/ensemble.py --parts fine       # about 10 h: overnight
+    .venv/bin/python studies/detachment/ensemble.py --no-run           # the analysis only
+    .venv/bin/python studies/detachment/ensemble.py --parts coarse --launcher slurm \\
+        --extra hydra.launcher.partition=compute                       # on a SLURM cluster
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import biofilm_ib
+from biofilm_ib import ensemble
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from detachment import markdown  # noqa: E402  (the pipe tables of this folder)
+
+HERE = Path(__file__).resolve().parent
+RUNS = HERE / "runs"
+#: the paper's time of full detachment of the mushroom (s)
+PAPER_TIME = 5.67
+#: the measured network constant of the mushroom's network (studies/calibration/README.md)
+COEFFICIENT = 1.4403
+#: the nominal wall shear stress mu U / H of the mushroom's channel (Pa)
+TAU_W = 998.3 * 1.004e-6 * 1.0e-3 / 300e-6
+COMMON = ["scene=mushroom", f"scene.network.coefficient={COEFFICIENT}", "seed=range(10)",
+          "observers=[metrics,detachment,checkpoint]"]
+FINE = ["scene.domain.Nx=96", "scene.domain.Ny=48", "scene.domain.Nz=48",
+        "scene.network.d0=5.8667e-6"]
+PARTS = ("coarse", "dt", "fine")
+#: what each part is, in the tables
+GRID = {"coarse": "64x32x32", "dt": "64x32x32", "fine": "96x48x48"}
+
+
+def overrides(part: str, moduli: list[float], convergence_g: float) -> list[str]:
+    """The multirun's overrides of one part."""
+    if part == "coarse":
+        return [*COMMON, "spring.G=" + ",".join(f"{g:g}" for g in moduli)]
+    g = f"spring.G={convergence_g:g}"
+    return [*COMMON, g, "dt=5e-4"] if part == "dt" else [*COMMON, g, *FINE]
+
+
+def run_part(part: str, args: argparse.Namespace) -> float:
+    """Run one part's multirun; its wall time (s)."""
+    cli = Path(sys.executable).with_name("biofilm-ib")
+    launcher = [f"hydra/launcher={args.launcher}"]
+    if args.launcher == "joblib":
+        launcher.append(f"hydra.launcher.n_jobs={args.jobs}")
+    start = time.perf_counter()
+    subprocess.run([str(cli), "--multirun", *overrides(part, args.G, args.convergence_G),
+                    *launcher, *args.extra, f"hydra.sweep.dir={RUNS / part}"], check=True)
+    return time.perf_counter() - start
+
+
+def runs(parts: list[str]) -> pd.DataFrame:
+    """One row per run of the parts that have a sweep folder: ``part`` first (a parameter
+    point of its own), then the settings, the status and the detachment summary."""
+    frames = []
+    for part in parts:
+        if not (RUNS / part / "multirun.yaml").exists():
+            continue
+        frame = ensemble.runs_table(biofilm_ib.collect(RUNS / part))[0]
+        frame = frame.drop(columns=[c for c in ("dt", "scene.domain.Nx") if c in frame])
+        frame.insert(1, "part", part)
+        frame.insert(2, "grid", GRID[part])
+        frame.insert(3, "dt", 5e-4 if part == "dt" else 1e-3)
+        frames.append(frame)
+    if not frames:
+        raise SystemExit(f"no ensemble under {RUNS}: run this script without --no-run first")
+    frame = pd.concat(frames, ignore_index=True)
+    settings = ["part", "grid", "dt", "spring.G", "seed"]
+    return frame[["run", *settings, *[c for c in frame.columns
+                                      if c not in ("run", *settings)]]]
+
+
+SUMMARY_COLUMNS = ["part", "grid", "dt", "spring.G", "body", "complete", "failed", "incomplete",
+                   "missing", "detached", "censored", "p_detached", "p_detached_lower",
+                   "p_detached_upper", "median_time", "median_time_lower",
+                   "median_time_upper", "mean_time", "std_time", "broken_links_mean"]
+
+
+def convergence(table: pd.DataFrame, g: float) -> list[str]:
+    """Sentences comparing the mushroom's median detachment time at ``g`` between the parts."""
+    rows = table[(table.body == "mushroom") & np.isclose(table["spring.G"], g)]
+    rows = rows.set_index("part")
+    if "coarse" not in rows.index:
+        return []
+    ref = rows.loc["coarse"]
+    out = []
+    for part in ("dt", "fine"):
+        if part not in rows.index:
+            out.append(f"- {part}: not run yet")
+            continue
+        other = rows.loc[part]
+        inside = (other.median_time_lower <= ref.median_time <= other.median_time_upper
+                  and ref.median_time_lower <= other.median_time <= ref.median_time_upper)
+        out.append(f"- {part} ({other.grid}, dt {other.dt:g} s): median {other.median_time:.3g} s "
+                   f"[{other.median_time_lower:.3g}, {other.median_time_upper:.3g}] against "
+                   f"{ref.median_time:.3g} s [{ref.median_time_lower:.3g}, "
+                   f"{ref.median_time_upper:.3g}]: "
+                   + ("each within the other's 95 % interval" if inside
+                      else "NOT within each other's 95 % interval"))
+    return out
+
+
+def law_lines(frame: pd.DataFrame) -> list[str]:
+    """The time-to-failure law of the mushroom (coarse part), the threshold and the
+    calibrated G, as markdown lines."""
+    coarse = frame[frame.part == "coarse"].drop(columns=["part", "grid", "dt"])
+    try:
+        law = ensemble.failure_law(coarse, "spring.G", body="mushroom")
+    except ValueError as error:
+        return [f"No time-to-failure law: {error}"]
+    b_low, b_high = law.interval("b")
+    s_low, s_high = law.interval("sigma")
+    threshold = law.load_at(6.0)
+    calibrated = law.load_at(PAPER_TIME)
+    return [
+        f"Lognormal time-to-failure law of the mushroom's detachment (the coarse part, "
+        f"{law.runs} runs, {law.detached} detached, the others censored at 6 s; "
+        f"`biofilm_ib.ensemble.failure_law`):",
+        "",
+        f"    median T = {np.exp(law.a):.3g} s x (G / 1 Pa)^{law.b:.2f}, "
+        f"exponent 95 % [{b_low:.2f}, {b_high:.2f}]; sigma (log scale) {law.sigma:.2f} "
+        f"[{s_low:.2f}, {s_high:.2f}]",
+        "",
+        f"- **threshold** (half the runs detach within the 6 s): G = {threshold[0]:.3f} Pa "
+        f"[{threshold[1]:.3f}, {threshold[2]:.3f}], a load tau_w / G = "
+        f"{TAU_W / threshold[0]:.2e} [{TAU_W / threshold[2]:.2e}, {TAU_W / threshold[1]:.2e}] "
+        f"(tau_w = mu U / H = {TAU_W * 1e3:.2f} mPa)",
+        f"- **calibrated G** (median detachment at the paper's {PAPER_TIME} s): "
+        f"G = {calibrated[0]:.3f} Pa [{calibrated[1]:.3f}, {calibrated[2]:.3f}]",
+    ]
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--parts", nargs="+", choices=PARTS, default=["coarse", "dt"],
+                        help="the ensembles to run (default: coarse dt; fine takes a night)")
+    parser.add_argument("--G", type=float, nargs="+", default=[0.95, 1.05, 1.15],
+                        help="the coarse part's moduli (Pa)")
+    parser.add_argument("--convergence-G", type=float, default=1.05,
+                        help="the modulus of the dt and fine parts (Pa)")
+    parser.add_argument("--launcher", default="joblib",
+                        help="the Hydra launcher (joblib; slurm: configs/hydra/launcher)")
+    parser.add_argument("--jobs", type=int, default=2, help="joblib's processes")
+    parser.add_argument("--extra", nargs="*", default=[], help="more overrides")
+    parser.add_argument("--no-run", action="store_true", help="only the analysis")
+    args = parser.parse_args(argv)
+    if not args.no_run:
+        for part in args.parts:
+            wall = run_part(part, args)
+            print(f"{part}: {wall:.0f} s of wall time ({args.launcher})")
+    frame = runs(list(PARTS))
+    table = ensemble.summary(frame, by=["part", "grid", "dt", "spring.G"])
+    table[SUMMARY_COLUMNS].to_csv(HERE / "mushroom.csv", index=False, float_format="%.6g")
+    keep = [c for c in frame.columns if c in (
+        "run", "part", "grid", "dt", "spring.G", "seed", "status", "detachment_time_mushroom",
+        "detachment_time_small", "first_detachment_time", "broken_links",
+        "peak_anchor_force_small", "end_time", "wall_clock_seconds")]
+    frame[keep].to_csv(HERE / "mushroom_runs.csv", index=False, float_format="%.6g")
+    shown = table[SUMMARY_COLUMNS].drop(columns=["failed", "incomplete", "missing"])
+    lines = ["# The mushroom's detachment over seeds (studies/detachment/ensemble.py)", "",
+             markdown(shown), *law_lines(frame), "",
+             "Convergence of the mushroom's median detachment time at "
+             f"G = {args.convergence_G:g} Pa:", *convergence(table, args.convergence_G), ""]
+    (HERE / "mushroom.md").write_text("\n".join(lines))
+    coarse = frame[frame.part == "coarse"].drop(columns=["part", "grid", "dt"])
+    ensemble.figure(coarse, load="spring.G", body="mushroom").savefig(HERE / "mushroom.png",
+                                                                     dpi=110)
+    at = frame[np.isclose(frame["spring.G"], args.convergence_G)]
+    if at.part.nunique() > 1:
+        ensemble.figure(at, by="part", body="mushroom").savefig(
+            HERE / "mushroom_convergence.png", dpi=110)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
