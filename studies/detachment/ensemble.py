@@ -110,6 +110,31 @@ SUMMARY_COLUMNS = ["part", "grid", "dt", "spring.G", "body", "complete", "failed
                    "median_time_upper", "mean_time", "std_time", "broken_links_mean"]
 
 
+def readable(table: pd.DataFrame) -> pd.DataFrame:
+    """The summary for reading: each estimate with its 95 % interval in one cell."""
+    def interval(value: float, low: float, high: float, digits: str = ".3g") -> str:
+        if not np.isfinite(value):
+            return f"- [{low:{digits}}, {high:{digits}}]" if np.isfinite(low) else "-"
+        return f"{value:{digits}} [{low:{digits}}, {high:{digits}}]"
+
+    return pd.DataFrame({
+        "part": table.part, "grid": table.grid, "dt (s)": table.dt,
+        "G (Pa)": table["spring.G"], "body": table.body,
+        "complete / runs": [f"{c} / {r}" for c, r in zip(table.complete, table.runs,
+                                                         strict=True)],
+        "detached / censored": [f"{d} / {c}" for d, c in zip(table.detached, table.censored,
+                                                             strict=True)],
+        "detached share [95 %]": [interval(*v, digits=".2f") for v in zip(
+            table.p_detached, table.p_detached_lower, table.p_detached_upper, strict=True)],
+        "median time (s) [95 %]": [interval(*v) for v in zip(
+            table.median_time, table.median_time_lower, table.median_time_upper, strict=True)],
+        "mean +- sd of the detached (s)": [f"{m:.3g} +- {s:.2g}" if np.isfinite(m) else "-"
+                                           for m, s in zip(table.mean_time, table.std_time,
+                                                           strict=True)],
+        "broken links": table.broken_links_mean.round(1),
+    })
+
+
 def convergence(table: pd.DataFrame, g: float) -> list[str]:
     """Sentences comparing the mushroom's median detachment time at ``g`` between the parts."""
     rows = table[(table.body == "mushroom") & np.isclose(table["spring.G"], g)]
@@ -190,7 +215,7 @@ def main(argv: list[str] | None = None) -> None:
         "detachment_time_small", "first_detachment_time", "broken_links",
         "peak_anchor_force_small", "end_time", "wall_clock_seconds")]
     frame[keep].to_csv(HERE / "mushroom_runs.csv", index=False, float_format="%.6g")
-    shown = table[SUMMARY_COLUMNS].drop(columns=["failed", "incomplete", "missing"])
+    shown = readable(table)
     lines = ["# The mushroom's detachment over seeds (studies/detachment/ensemble.py)", "",
              markdown(shown), *law_lines(frame), "",
              "Convergence of the mushroom's median detachment time at "

@@ -13,10 +13,12 @@ small colony taller or closer, one run each (seed 0, the mushroom at ``--G``, 6 
 - ``closer``: 20 um downstream of the cap's edge.
 
 Each run also keeps a snapshot every 0.25 s, from which the closest approach of the two bodies
-and the largest strain of the small colony's links are measured (a link breaks at a strain of
-1: twice its rest length).  The detachment probability of the small colony as shipped is the
-ensemble's (``ensemble.py``: its ``small`` rows).  Writes ``impact.md``, ``impact.csv`` and
-``impact.png``::
+and the strain of the small colony's links are measured (a link breaks at a strain of 1:
+twice its rest length): how many are past half that, at the most over the snapshots; the
+anchors' force is given in the floor's plane (its magnitude) and normal to it (z, positive:
+the colony pulls the floor up).  The detachment probability of the small colony as
+shipped is the ensemble's (``ensemble.py``: its ``small`` rows).  Writes ``impact.md``,
+``impact.csv`` and ``impact.png``::
 
     .venv/bin/python studies/detachment/impact.py            # four runs, two at a time
     .venv/bin/python studies/detachment/impact.py --no-run   # the analysis only
@@ -51,6 +53,8 @@ VARIANTS = {
     "closer": ["scene.bodies.small.shape.lower=[340.0e-6,120.0e-6,0.0]",
                "scene.bodies.small.shape.upper=[400.0e-6,180.0e-6,50.0e-6]"],
 }
+#: the strain at which a link breaks (the scene's breakage factor 2: twice its rest length)
+STRAIN_AT_BREAK = 1.0
 COMMON = ["scene=mushroom", f"scene.network.coefficient={COEFFICIENT}", "seed=0",
           "observers=[metrics,detachment,snapshots,checkpoint]",
           "observers.snapshots.interval=0.25", "observers.snapshots.times=[]",
@@ -89,13 +93,13 @@ def measure(name: str, g: float) -> dict:
     small = net.body_names.index("small")
     mine = net.link_body == small
     i, j, rest = net.link_i[mine], net.link_j[mine], net.rest[mine]
-    closest, strain = [], []
+    closest, loaded = [], []
     for k in range(ds.sizes["snapshot_time"]):
         x = ds.position.values[k]
         points = np.vstack([x, net.anchors])  # the anchors do not move
         intact = ds.link_intact.values[k][mine].astype(bool)
         stretch = np.linalg.norm(points[i] - points[j], axis=1) / rest - 1.0
-        strain.append(float(stretch[intact].max()) if intact.any() else np.nan)
+        loaded.append(int(np.count_nonzero(intact & (stretch > 0.5 * STRAIN_AT_BREAK))))
         if "mushroom" in net.body_names:
             other = cKDTree(x[net.body == net.body_names.index("mushroom")])
             closest.append(float(other.query(x[net.body == small])[0].min()))
@@ -114,10 +118,12 @@ def measure(name: str, g: float) -> dict:
         if "detachment_time_mushroom" in ds else np.nan,
         "small detaches (s)": small_time,
         "small: links broken": int((~ds.link_intact.values[-1][mine].astype(bool)).sum()),
-        "small: largest link strain": float(np.nanmax(strain)),
+        "small: links past half the breaking strain (most)": max(loaded),
         "closest approach (um)": 1e6 * min(closest) if closest else np.nan,
         "small: anchor force after 1 s, mean (nN)": 1e9 * float(force[late].mean()),
         "small: anchor force, peak (nN)": 1e9 * float(force.max()),
+        "small: anchor force z after 1 s, mean (nN)":
+            1e9 * float(ds[f"anchor_force_z{suffix}"].values[late].mean()),
         "wall (s)": float(ds.attrs.get("wall_clock_seconds", np.nan)),
         "_time": ds.time.values, "_force": force,
     }
