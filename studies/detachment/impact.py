@@ -136,11 +136,13 @@ def figure(rows: list[dict], path: Path) -> None:
     fig = Figure(figsize=(7, 4), layout="constrained")
     ax = fig.add_subplot()
     for row in rows:
-        ax.plot(row["_time"], 1e9 * row["_force"], label=row["variant"])
+        line, = ax.plot(row["_time"], 1e9 * row["_force"], label=row["variant"])
+        if np.isfinite(row["mushroom detaches (s)"]):  # the mushroom free from then on
+            ax.axvline(row["mushroom detaches (s)"], color=line.get_color(), ls=":", lw=1)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("force of the small colony's anchors on the floor (nN)")
     ax.legend()
-    ax.set_title("the small colony's load, with and without the mushroom")
+    ax.set_title("the small colony's load (dotted: the mushroom detaches)")
     fig.savefig(path, dpi=110)
 
 
