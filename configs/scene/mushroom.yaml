@@ -12,8 +12,10 @@ duration: 6.0
 dt: 1.0e-3
 
 spring:
-  G: 0.87             # Pa: the mushroom detaches at 5.54 s (0.8 Pa: 2.98 s; 0.9 Pa: not by 6 s),
-                      # studies/paper/calibrate_mushroom.py; nominal: cutoff 1.6 is uncalibrated
+  G: 1.06804183       # Pa, calibrated (the network constant below): the links of the nominal
+                      # 0.87 Pa the scene was first tuned with (seed 0 detaches at 5.54 s;
+                      # studies/paper/calibrate_mushroom.py).  Over seeds the median detachment
+                      # time is the paper's 5.67 s near 1.1 Pa: studies/detachment/ensemble.py
 
 observers:
   snapshots:          # the paper's panels, the force density for Figure 4f, float32 fields
@@ -48,7 +50,8 @@ scene:
     perturbation: 0.8
     cutoff: 1.6       # 9.3 links per particle, the paper's 67816 / 7146 = 9.5
     lattice: hexagonal
-    coefficient: null  # the network constant C, if measured for this network (studies/calibration)
+    coefficient: 1.4403  # the network constant C measured for this network (3D, cutoff 1.6,
+                         # perturbation 0.8, d0/h 0.94): studies/calibration/README.md
   bodies:
     mushroom:
       attached: true

@@ -135,6 +135,34 @@ def readable(table: pd.DataFrame) -> pd.DataFrame:
     })
 
 
+#: the paper's times of Figure 4 (s): deforming, compressed, detached
+PAPER_TIMES = (3.27, 4.07, 5.67)
+
+
+def attached_at(frame: pd.DataFrame, times: tuple[float, ...] = PAPER_TIMES) -> pd.DataFrame:
+    """Per part and G: the Kaplan-Meier share of runs whose mushroom is still attached at each
+    of ``times`` (s), with its 95 % interval, as cells ``S [lower, upper]``."""
+    rows = []
+    for (part, g), runs in frame.groupby(["part", "spring.G"], sort=True):
+        done = runs[runs.status == "complete"]
+        if done.empty:
+            continue
+        t = done["detachment_time_mushroom"].to_numpy(dtype=float)
+        detached = np.isfinite(t)
+        curve = ensemble.kaplan_meier(np.where(detached, t, done["end_time"]), detached)
+        row = {"part": part, "G (Pa)": g, "complete runs": len(done)}
+        for when in times:
+            before = curve[curve.time <= when]
+            if before.empty:
+                row[f"attached at {when} s"] = "1"
+                continue
+            last = before.iloc[-1]
+            row[f"attached at {when} s"] = (f"{last.survival:.2f} [{last.lower:.2f}, "
+                                            f"{last.upper:.2f}]")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def convergence(table: pd.DataFrame, g: float) -> list[str]:
     """Sentences comparing the mushroom's median detachment time at ``g`` between the parts."""
     rows = table[(table.body == "mushroom") & np.isclose(table["spring.G"], g)]
@@ -217,7 +245,10 @@ def main(argv: list[str] | None = None) -> None:
     frame[keep].to_csv(HERE / "mushroom_runs.csv", index=False, float_format="%.6g")
     shown = readable(table)
     lines = ["# The mushroom's detachment over seeds (studies/detachment/ensemble.py)", "",
-             markdown(shown), *law_lines(frame), "",
+             markdown(shown),
+             "The share of runs whose mushroom is still attached (fewer than 90 % of it lost) "
+             "at the paper's times, Kaplan-Meier with its 95 % interval:", "",
+             markdown(attached_at(frame)), *law_lines(frame), "",
              "Convergence of the mushroom's median detachment time at "
              f"G = {args.convergence_G:g} Pa:", *convergence(table, args.convergence_G), ""]
     (HERE / "mushroom.md").write_text("\n".join(lines))

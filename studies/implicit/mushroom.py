@@ -24,8 +24,10 @@ import pandas as pd
 import biofilm_ib
 
 HERE = Path(__file__).resolve().parent
-SCENE = ["scene=mushroom", "observers.figure=false", "observers.snapshots=false",
-         "observers.progress=false", "+observers=tip", "dt=auto"]
+# the free-network constant (coefficient null), with which the committed table was made: with
+# the scene's measured 1.4403 the same G would be links 19 % softer
+SCENE = ["scene=mushroom", "scene.network.coefficient=null", "observers.figure=false",
+         "observers.snapshots=false", "observers.progress=false", "+observers=tip", "dt=auto"]
 
 
 def measure(G: float, integrator: str, duration: float) -> dict:

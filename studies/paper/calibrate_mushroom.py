@@ -12,6 +12,11 @@ Each run goes to its own sweep folder ``calibration/N`` (``--name``), not commit
 
 The time series are not needed to time a detachment, so the runs keep only the ``metrics``,
 ``detachment`` and ``checkpoint`` observers (no snapshots, no figure).
+
+The sweep's G are *nominal* (``scene.network.coefficient=null``: the free-network constant
+1.173), as when the table was made; the scene now states the measured constant 1.4403, so a
+nominal G here is the calibrated ``G x 1.4403 / 1.173`` of the scene (0.87 -> 1.068).  The
+distribution over seeds is ``studies/detachment/ensemble.py``'s.
 """
 
 from __future__ import annotations
@@ -36,7 +41,8 @@ COLUMNS = {"spring.G": "G (Pa)", "seed": "seed", "dt": "dt (s)",
 
 def run_sweep(sweep_dir: Path, moduli: list[float], jobs: int, extra: list[str]) -> None:
     cli = Path(sys.executable).with_name("biofilm-ib")
-    subprocess.run([str(cli), "--multirun", "scene=mushroom", *extra,
+    subprocess.run([str(cli), "--multirun", "scene=mushroom", "scene.network.coefficient=null",
+                    *extra,
                     "spring.G=" + ",".join(f"{g:g}" for g in moduli),
                     "observers=[metrics,detachment,checkpoint]", "hydra/launcher=joblib",
                     f"hydra.launcher.n_jobs={jobs}", f"hydra.sweep.dir={sweep_dir}"],
