@@ -154,6 +154,10 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if not args.no_run:
         print(f"the four runs: {run_all(args.G, args.jobs):.0f} s of wall time")
+    missing = [name for name in VARIANTS if not (RUNS / name / "0" / "result.nc").exists()]
+    if missing:
+        raise SystemExit(f"no result for {', '.join(missing)} under {RUNS}: run this script "
+                         f"without --no-run first")
     rows = [measure(name, args.G) for name in VARIANTS]
     table = pd.DataFrame([{k: v for k, v in row.items() if not k.startswith("_")}
                           for row in rows])
