@@ -83,9 +83,10 @@ def run_part(part: str, args: argparse.Namespace) -> float:
     return time.perf_counter() - start
 
 
-def runs(parts: list[str]) -> pd.DataFrame:
+def runs(parts: list[str], convergence_g: float) -> pd.DataFrame:
     """One row per run of the parts that have a sweep folder: ``part`` first (a parameter
-    point of its own), then the settings, the status and the detachment summary."""
+    point of its own), then the settings, the status and the detachment summary (the dt and
+    fine parts do not sweep G: theirs is ``convergence_g``)."""
     frames = []
     for part in parts:
         if not (RUNS / part / "multirun.yaml").exists():
@@ -95,6 +96,8 @@ def runs(parts: list[str]) -> pd.DataFrame:
         frame.insert(1, "part", part)
         frame.insert(2, "grid", GRID[part])
         frame.insert(3, "dt", 5e-4 if part == "dt" else 1e-3)
+        if "spring.G" not in frame:
+            frame.insert(4, "spring.G", convergence_g)
         frames.append(frame)
     if not frames:
         raise SystemExit(f"no ensemble under {RUNS}: run this script without --no-run first")
@@ -178,7 +181,8 @@ def convergence(table: pd.DataFrame, g: float) -> list[str]:
         other = rows.loc[part]
         inside = (other.median_time_lower <= ref.median_time <= other.median_time_upper
                   and ref.median_time_lower <= other.median_time <= ref.median_time_upper)
-        out.append(f"- {part} ({other.grid}, dt {other.dt:g} s): median {other.median_time:.3g} s "
+        out.append(f"- {part} ({other.grid}, dt {other['dt']:g} s, {other.complete} of "
+                   f"{other.runs} runs complete): median {other.median_time:.3g} s "
                    f"[{other.median_time_lower:.3g}, {other.median_time_upper:.3g}] against "
                    f"{ref.median_time:.3g} s [{ref.median_time_lower:.3g}, "
                    f"{ref.median_time_upper:.3g}]: "
@@ -235,7 +239,7 @@ def main(argv: list[str] | None = None) -> None:
         for part in args.parts:
             wall = run_part(part, args)
             print(f"{part}: {wall:.0f} s of wall time ({args.launcher})")
-    frame = runs(list(PARTS))
+    frame = runs(list(PARTS), args.convergence_G)
     table = ensemble.summary(frame, by=["part", "grid", "dt", "spring.G"])
     table[SUMMARY_COLUMNS].to_csv(HERE / "mushroom.csv", index=False, float_format="%.6g")
     keep = [c for c in frame.columns if c in (
