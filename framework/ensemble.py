@@ -440,10 +440,9 @@ def lognormal_failure_law(times: ArrayLike, detached: ArrayLike, load: ArrayLike
 
     best = minimize(negative, theta0, method="BFGS", options={"gtol": 1e-9})
     information = _hessian(negative, best.x)
-    covariance = np.linalg.inv(information)
-    if fixed:
-        covariance = np.array([[covariance[0, 0], 0.0, covariance[0, 1]], [0.0, 0.0, 0.0],
-                               [covariance[1, 0], 0.0, covariance[1, 1]]])
+    covariance = np.zeros((3, 3))  # of (a, b, log sigma); b's row and column 0 when fixed
+    free = [0, 2] if fixed else [0, 1, 2]
+    covariance[np.ix_(free, free)] = np.linalg.inv(information)
     a, b, log_sigma = full(best.x)
     return FailureLaw(a=float(a), b=float(b), sigma=float(np.exp(log_sigma)),
                       covariance=covariance, runs=int(t.size), detached=int(d.sum()))

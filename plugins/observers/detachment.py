@@ -84,12 +84,14 @@ class Detachment(Observer):
                 self.series_attrs[f"anchor_force_{a}_{name}"] = (
                     "N m-1", f"{a} component of the force the anchor links of '{name}' exert on "
                              f"the floor (per unit depth in 2D; N in 3D)")
-        #: each anchor point's body, for the per-body anchor forces
-        self._anchor_body = None
+        #: per attached body: which anchor points are its own (for its anchors' force)
+        self._body_anchors: dict[str, np.ndarray] = {}
         if self.bodies:
             anchored = net.anchor_links
-            self._anchor_body = np.empty(net.anchors.shape[0], dtype=np.int64)
-            self._anchor_body[net.link_j[anchored] - net.n_particles] = net.link_body[anchored]
+            anchor_body = np.empty(net.anchors.shape[0], dtype=np.int64)
+            anchor_body[net.link_j[anchored] - net.n_particles] = net.link_body[anchored]
+            self._body_anchors = {name: anchor_body == net.body_names.index(name)
+                                  for name in self.bodies}
         self.body_times: dict[str, float] = {name: float("nan") for name in self.bodies}
         self.events: list[dict] = []
         self.labels = self.attached = None
@@ -173,8 +175,8 @@ class Detachment(Observer):
             out[f"anchor_force_{a}"] = float(value)
         for name, fraction in self._body_fractions().items():
             out[f"detached_fraction_{name}"] = fraction
-        for name in self.bodies:
-            mine = per_anchor[self._anchor_body == net.body_names.index(name)].sum(axis=0)
+        for name, anchors in self._body_anchors.items():
+            mine = per_anchor[anchors].sum(axis=0)
             for a, value in zip(sim.grid.axis_names, mine, strict=True):
                 out[f"anchor_force_{a}_{name}"] = float(value)
         return out

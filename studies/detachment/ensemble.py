@@ -59,8 +59,9 @@ COMMON = ["scene=mushroom", f"scene.network.coefficient={COEFFICIENT}", "seed=ra
 FINE = ["scene.domain.Nx=96", "scene.domain.Ny=48", "scene.domain.Nz=48",
         "scene.network.d0=5.8667e-6"]
 PARTS = ("coarse", "dt", "fine")
-#: what each part is, in the tables
+#: each part's grid and time step (s; the scene's own 1 ms unless the part sets it)
 GRID = {"coarse": "64x32x32", "dt": "64x32x32", "fine": "96x48x48"}
+DT = {"coarse": 1e-3, "dt": 5e-4, "fine": 1e-3}
 
 
 def overrides(part: str, moduli: list[float], convergence_g: float) -> list[str]:
@@ -68,7 +69,7 @@ def overrides(part: str, moduli: list[float], convergence_g: float) -> list[str]
     if part == "coarse":
         return [*COMMON, "spring.G=" + ",".join(f"{g:g}" for g in moduli)]
     g = f"spring.G={convergence_g:g}"
-    return [*COMMON, g, "dt=5e-4"] if part == "dt" else [*COMMON, g, *FINE]
+    return [*COMMON, g, f"dt={DT[part]:g}"] if part == "dt" else [*COMMON, g, *FINE]
 
 
 def run_part(part: str, args: argparse.Namespace) -> float:
@@ -95,7 +96,7 @@ def runs(parts: list[str], convergence_g: float) -> pd.DataFrame:
         frame = frame.drop(columns=[c for c in ("dt", "scene.domain.Nx") if c in frame])
         frame.insert(1, "part", part)
         frame.insert(2, "grid", GRID[part])
-        frame.insert(3, "dt", 5e-4 if part == "dt" else 1e-3)
+        frame.insert(3, "dt", DT[part])
         if "spring.G" not in frame:
             frame.insert(4, "spring.G", convergence_g)
         frames.append(frame)
