@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 import biofilm_ib
 from biofilm_ib import ensemble
@@ -92,7 +93,10 @@ def runs(parts: list[str], convergence_g: float) -> pd.DataFrame:
     for part in parts:
         if not (RUNS / part / "multirun.yaml").exists():
             continue
-        frame = ensemble.runs_table(biofilm_ib.collect(RUNS / part))[0]
+        collected = biofilm_ib.collect(RUNS / part)
+        if not (collected.status == "complete").any():
+            continue  # started, nothing complete yet: reported as not run
+        frame = ensemble.runs_table(collected)[0]
         frame = frame.drop(columns=[c for c in ("dt", "scene.domain.Nx") if c in frame])
         frame.insert(1, "part", part)
         frame.insert(2, "grid", GRID[part])
@@ -167,19 +171,35 @@ def attached_at(frame: pd.DataFrame, times: tuple[float, ...] = PAPER_TIMES) -> 
     return pd.DataFrame(rows)
 
 
-def convergence(table: pd.DataFrame, g: float) -> list[str]:
-    """Sentences comparing the mushroom's median detachment time at ``g`` between the parts."""
+def _censored(frame: pd.DataFrame, part: str, g: float) -> stats.CensoredData:
+    """The mushroom's detachment times of one part's complete runs at ``g`` (s), the runs
+    that never detached right-censored at their end."""
+    done = frame[(frame.part == part) & np.isclose(frame["spring.G"], g)
+                 & (frame.status == "complete")]
+    t = done["detachment_time_mushroom"].to_numpy(dtype=float)
+    detached = np.isfinite(t)
+    return stats.CensoredData(uncensored=t[detached],
+                              right=done["end_time"].to_numpy(dtype=float)[~detached])
+
+
+def convergence(table: pd.DataFrame, frame: pd.DataFrame, g: float) -> list[str]:
+    """Sentences comparing the mushroom's detachment at ``g`` between the parts: the medians
+    with their intervals, and the whole distributions by the log-rank test (scipy's
+    ``stats.logrank``, two-sided: the probability of curves at least this far apart were the
+    part's runs drawn from the coarse part's distribution)."""
     rows = table[(table.body == "mushroom") & np.isclose(table["spring.G"], g)]
     rows = rows.set_index("part")
     if "coarse" not in rows.index:
         return []
     ref = rows.loc["coarse"]
+    reference = _censored(frame, "coarse", g)
     out = []
     for part in ("dt", "fine"):
         if part not in rows.index:
             out.append(f"- {part}: not run yet")
             continue
         other = rows.loc[part]
+        logrank = stats.logrank(_censored(frame, part, g), reference)
         inside = (other.median_time_lower <= ref.median_time <= other.median_time_upper
                   and ref.median_time_lower <= other.median_time <= ref.median_time_upper)
         out.append(f"- {part} ({other.grid}, dt {other['dt']:g} s, {other.complete} of "
@@ -188,7 +208,10 @@ def convergence(table: pd.DataFrame, g: float) -> list[str]:
                    f"{ref.median_time:.3g} s [{ref.median_time_lower:.3g}, "
                    f"{ref.median_time_upper:.3g}]: "
                    + ("each within the other's 95 % interval" if inside
-                      else "NOT within each other's 95 % interval"))
+                      else "NOT within each other's 95 % interval")
+                   + f"; log-rank p = {logrank.pvalue:.2f}"
+                   f" (detached {other.detached} of {other.complete} against {ref.detached} "
+                   f"of {ref.complete})")
     return out
 
 
@@ -255,7 +278,7 @@ def main(argv: list[str] | None = None) -> None:
              "at the paper's times, Kaplan-Meier with its 95 % interval:", "",
              markdown(attached_at(frame)), *law_lines(frame), "",
              "Convergence of the mushroom's median detachment time at "
-             f"G = {args.convergence_G:g} Pa:", *convergence(table, args.convergence_G), ""]
+             f"G = {args.convergence_G:g} Pa:", *convergence(table, frame, args.convergence_G), ""]
     (HERE / "mushroom.md").write_text("\n".join(lines))
     coarse = frame[frame.part == "coarse"].drop(columns=["part", "grid", "dt"])
     ensemble.figure(coarse, load="spring.G", body="mushroom").savefig(HERE / "mushroom.png",
