@@ -43,6 +43,7 @@ from scipy import stats
 
 import biofilm_ib
 from biofilm_ib import ensemble
+from biofilm_ib.cf import in_seconds
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from detachment import markdown  # noqa: E402  (the pipe tables of this folder)
@@ -51,6 +52,8 @@ HERE = Path(__file__).resolve().parent
 RUNS = HERE / "runs"
 #: the paper's time of full detachment of the mushroom (s)
 PAPER_TIME = 5.67
+#: the end of every run (s): the scene's duration, where a run that never detached is censored
+END = 6.0
 #: the measured network constant of the mushroom's network (studies/calibration/README.md)
 COEFFICIENT = 1.4403
 #: the nominal wall shear stress mu U / H of the mushroom's channel (Pa)
@@ -182,6 +185,20 @@ def _censored(frame: pd.DataFrame, part: str, g: float) -> stats.CensoredData:
                               right=done["end_time"].to_numpy(dtype=float)[~detached])
 
 
+def _median(row: pd.Series, frame: pd.DataFrame) -> tuple[float, float, float, str]:
+    """A summary row's median detachment time and its 95 % interval (s) for comparing, and
+    as text: a median never reached is beyond the observation (``inf``), an interval's lower
+    end never reached is the runs' end (the whole interval lies beyond it)."""
+    end = float(frame["end_time"].max())
+    median, lower, upper = row.median_time, row.median_time_lower, row.median_time_upper
+    close = ")" if np.isinf(upper) else "]"
+    if not np.isfinite(lower):
+        return np.inf, end, upper, f"beyond {end:g} s, its 95 % interval too"
+    if not np.isfinite(median):
+        return np.inf, lower, upper, f"beyond {end:g} s [{lower:.3g}, {upper:.3g}{close}"
+    return median, lower, upper, f"{median:.3g} s [{lower:.3g}, {upper:.3g}{close}"
+
+
 def convergence(table: pd.DataFrame, frame: pd.DataFrame, g: float) -> list[str]:
     """Sentences comparing the mushroom's detachment at ``g`` between the parts: the medians
     with their intervals, and the whole distributions by the log-rank test (scipy's
@@ -200,13 +217,11 @@ def convergence(table: pd.DataFrame, frame: pd.DataFrame, g: float) -> list[str]
             continue
         other = rows.loc[part]
         logrank = stats.logrank(_censored(frame, part, g), reference)
-        inside = (other.median_time_lower <= ref.median_time <= other.median_time_upper
-                  and ref.median_time_lower <= other.median_time <= ref.median_time_upper)
+        m, lo, hi, text = _median(other, frame)
+        m_ref, lo_ref, hi_ref, text_ref = _median(ref, frame)
+        inside = lo <= m_ref <= hi and lo_ref <= m <= hi_ref
         out.append(f"- {part} ({other.grid}, dt {other['dt']:g} s, {other.complete} of "
-                   f"{other.runs} runs complete): median {other.median_time:.3g} s "
-                   f"[{other.median_time_lower:.3g}, {other.median_time_upper:.3g}] against "
-                   f"{ref.median_time:.3g} s [{ref.median_time_lower:.3g}, "
-                   f"{ref.median_time_upper:.3g}]: "
+                   f"{other.runs} runs complete): median {text} against {text_ref}: "
                    + ("each within the other's 95 % interval" if inside
                       else "NOT within each other's 95 % interval")
                    + f"; log-rank p = {logrank.pvalue:.2f}"
@@ -215,17 +230,93 @@ def convergence(table: pd.DataFrame, frame: pd.DataFrame, g: float) -> list[str]
     return out
 
 
+#: the window (s) of the early response: the flow developed (H^2 / nu = 0.09 s), the links
+#: barely broken (0 to 3 in every run by 0.5 s)
+EARLY = (0.2, 0.4)
+
+
+def _mean_sd(values: np.ndarray) -> str:
+    """``mean +- sd`` over runs, four and two significant digits."""
+    return f"{values.mean():.4g} +- {values.std(ddof=1):.2g}"
+
+
+def early_response(g: float) -> pd.DataFrame:
+    """Per part at ``g``: the load the scene passes to the floor (the anchors' force in x)
+    and the elastic energy it stores, averaged over ``EARLY`` and over the complete runs, and
+    the bodies' stiffness in the flow relative to the coarse part's, ``(F^2 / E) / (F^2 /
+    E)_coarse`` (a linear body stores ``F^2 / 2k`` under the load F)."""
+    rows = []
+    for part in PARTS:
+        if not (RUNS / part / "multirun.yaml").exists():
+            continue
+        ds = in_seconds(biofilm_ib.collect(RUNS / part))
+        keep = ds.status.values == "complete"
+        if "spring.G" in ds.coords:
+            keep &= np.isclose(ds["spring.G"].values, g)
+        if not keep.any():
+            continue
+        ds = ds.isel(run=np.flatnonzero(keep))
+        window = (ds.time >= EARLY[0]) & (ds.time <= EARLY[1])
+        force = ds.anchor_force_x.where(window).mean("sample").values
+        energy = ds.elastic_energy.where(window).mean("sample").values
+        rows.append({"part": part, "grid": GRID[part], "dt (s)": DT[part],
+                     "runs": int(keep.sum()),
+                     "anchor force x (nN)": _mean_sd(force * 1e9),
+                     "elastic energy (fJ)": _mean_sd(energy * 1e15),
+                     "stiffness": float(np.mean(force**2 / energy))})
+    table = pd.DataFrame(rows)
+    if not table.empty and "coarse" in set(table.part):
+        ref = table.stiffness[table.part == "coarse"].iloc[0]
+        table["stiffness / coarse"] = (table.stiffness / ref).map("{:.3f}".format)
+    return table.drop(columns="stiffness")
+
+
+def coarse_law(frame: pd.DataFrame) -> ensemble.FailureLaw:
+    """The lognormal time-to-failure law of the mushroom's detachment in the coarse part."""
+    coarse = frame[frame.part == "coarse"].drop(columns=["part", "grid", "dt"])
+    return ensemble.failure_law(coarse, "spring.G", body="mushroom")
+
+
+def stiffness_lines(frame: pd.DataFrame, table: pd.DataFrame, g: float) -> list[str]:
+    """What the fine lattice's stiffer body (``stiffness.csv`` of ``stiffness.py``) predicts
+    through the coarse law, against what the fine part measured."""
+    path = HERE / "stiffness.csv"
+    fine = table[(table.part == "fine") & (table.body == "mushroom")
+                 & np.isclose(table["spring.G"], g)]
+    if not path.exists() or fine.empty:
+        return []
+    k = pd.read_csv(path).groupby("resolution")["k (N/m)"].mean()
+    ratio = k["fine"] / k["coarse"]
+    law = coarse_law(frame)
+    median = float(law.median(g * ratio))
+    share = float(stats.norm.cdf((np.log(END) - np.log(median))
+                                 / law.sigma))
+    row = fine.iloc[0]
+    inside = row.p_detached_lower <= share <= row.p_detached_upper
+    calibrated = law.load_at(PAPER_TIME)
+    return [
+        f"The fine lattice's mushroom is {ratio:.3f} times as stiff as the coarse one at the "
+        f"same G (stiffness.md).  Were that all that changed, the fine part at {g:g} Pa "
+        f"would detach as the coarse law does at {g * ratio:.3f} Pa: median {median:.3g} s, "
+        f"a share {share:.2f} detached within 6 s; measured {row.p_detached:.2f} "
+        f"[{row.p_detached_lower:.2f}, {row.p_detached_upper:.2f}] ({row.detached} of "
+        f"{row.complete}): " + ("the prediction within its 95 % interval" if inside
+                                else "the prediction OUTSIDE its 95 % interval") + ".",
+        f"- the calibrated G on the fine lattice, by the same factor: "
+        f"{calibrated[0] / ratio:.3f} Pa [{calibrated[1] / ratio:.3f}, "
+        f"{calibrated[2] / ratio:.3f}] (the coarse {calibrated[0]:.3f} Pa / {ratio:.3f})"]
+
+
 def law_lines(frame: pd.DataFrame) -> list[str]:
     """The time-to-failure law of the mushroom (coarse part), the threshold and the
     calibrated G, as markdown lines."""
-    coarse = frame[frame.part == "coarse"].drop(columns=["part", "grid", "dt"])
     try:
-        law = ensemble.failure_law(coarse, "spring.G", body="mushroom")
+        law = coarse_law(frame)
     except ValueError as error:
         return [f"No time-to-failure law: {error}"]
     b_low, b_high = law.interval("b")
     s_low, s_high = law.interval("sigma")
-    threshold = law.load_at(6.0)
+    threshold = law.load_at(END)
     calibrated = law.load_at(PAPER_TIME)
     return [
         f"Lognormal time-to-failure law of the mushroom's detachment (the coarse part, "
@@ -278,7 +369,11 @@ def main(argv: list[str] | None = None) -> None:
              "at the paper's times, Kaplan-Meier with its 95 % interval:", "",
              markdown(attached_at(frame)), *law_lines(frame), "",
              "Convergence of the mushroom's median detachment time at "
-             f"G = {args.convergence_G:g} Pa:", *convergence(table, frame, args.convergence_G), ""]
+             f"G = {args.convergence_G:g} Pa:", *convergence(table, frame, args.convergence_G), "",
+             f"The early response at G = {args.convergence_G:g} Pa, {EARLY[0]:g}-{EARLY[1]:g} s "
+             "(mean +- sd over the runs; both bodies):", "",
+             markdown(early_response(args.convergence_G)),
+             *stiffness_lines(frame, table, args.convergence_G), ""]
     (HERE / "mushroom.md").write_text("\n".join(lines))
     coarse = frame[frame.part == "coarse"].drop(columns=["part", "grid", "dt"])
     ensemble.figure(coarse, load="spring.G", body="mushroom").savefig(HERE / "mushroom.png",
