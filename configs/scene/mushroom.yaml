@@ -15,7 +15,9 @@ spring:
   G: 1.06804183       # Pa, calibrated (the network constant below): the links of the nominal
                       # 0.87 Pa the scene was first tuned with (seed 0 detaches at 5.54 s;
                       # studies/paper/calibrate_mushroom.py).  Over seeds the median detachment
-                      # time is the paper's 5.67 s near 1.1 Pa: studies/detachment/ensemble.py
+                      # time is the paper's 5.67 s at 1.096 Pa [1.016, 1.182] on this lattice,
+                      # 0.948 Pa on a converged one (its body 1.156 times as stiff):
+                      # studies/detachment/README.md
 
 observers:
   snapshots:          # the paper's panels, the force density for Figure 4f, float32 fields

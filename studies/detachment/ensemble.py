@@ -23,7 +23,7 @@ the threshold (the G at which half the runs detach within the 6 s) and the calib
 one whose median detachment time is the paper's 5.67 s)::
 
     .venv/bin/python studies/detachment/ensemble.py                    # coarse, dt (about 2 h)
-    .venv/bin/python studies/detachment/ensemble.py --parts fine       # about 10 h: overnight
+    .venv/bin/python studies/detachment/ensemble.py --parts fine       # about 1.6 h
     .venv/bin/python studies/detachment/ensemble.py --no-run           # the analysis only
     .venv/bin/python studies/detachment/ensemble.py --parts coarse --launcher slurm \\
         --extra hydra.launcher.partition=compute                       # on a SLURM cluster
@@ -231,7 +231,7 @@ def convergence(table: pd.DataFrame, frame: pd.DataFrame, g: float) -> list[str]
 
 
 #: the window (s) of the early response: the flow developed (H^2 / nu = 0.09 s), the links
-#: barely broken (0 to 3 in every run by 0.5 s)
+#: barely broken (at most 6 in any run by 0.4 s)
 EARLY = (0.2, 0.4)
 
 
@@ -339,7 +339,7 @@ def law_lines(frame: pd.DataFrame) -> list[str]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--parts", nargs="+", choices=PARTS, default=["coarse", "dt"],
-                        help="the ensembles to run (default: coarse dt; fine takes a night)")
+                        help="the ensembles to run (default: coarse dt; fine takes 1.6 h)")
     parser.add_argument("--G", type=float, nargs="+", default=[0.95, 1.05, 1.15],
                         help="the coarse part's moduli (Pa)")
     parser.add_argument("--convergence-G", type=float, default=1.05,

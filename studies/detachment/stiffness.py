@@ -105,8 +105,8 @@ def main(argv: list[str] | None = None) -> None:
     lines = ["# The mushroom's network as a body (studies/detachment/stiffness.py)", "",
              "The stiffness k of the mushroom's stem and anchors to a rigid shift of its cap "
              f"(the particles above {CAP_ABOVE * 1e6:g} um) in x, its links at rest at the "
-             f"scene's G, seeds {', '.join(map(str, args.seeds))}; d0 / h = 0.939 at each resolution "
-             "(the same bulk material).  The last column is the factor on the median "
+             f"scene's G, seeds {', '.join(map(str, args.seeds))}; d0 / h = 0.939 at each "
+             "resolution (the same bulk material).  The last column is the factor on the median "
              f"detachment time were the body's stiffness all that changed, b = "
              f"{args.exponent:g} (the coarse ensemble's law, mushroom.md).", "",
              markdown(table)]
