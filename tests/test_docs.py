@@ -204,6 +204,7 @@ def _untracked() -> set[str]:
         if done.returncode == 0 else set()
 
 
+@pytest.mark.slow  # over 15 s: the default run stays under 10 minutes
 def test_the_guide_runs_as_written(tmp_path):
     """Every command and code block of docs/guide.md, in order, in a fresh folder outside the
     project; each prints what the guide shows under it, the project folder gains no file, and

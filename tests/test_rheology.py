@@ -87,6 +87,7 @@ def test_hookean_layer_has_the_calibrated_modulus_and_the_waters_loss():
     assert moduli_of(moduli).loss == pytest.approx(expected.imag, rel=0.10)
 
 
+@pytest.mark.slow  # over 15 s: the default run stays under 10 minutes
 def test_maxwell_layer_crosses_over_at_omega_lambda_one():
     """A Maxwell link (viscosity 0, lambda = 50 ms) at omega = 1 / lambda: G' = G / 2 and
     G'' = G / 2 + omega mu; on either side the loss or the storage dominates."""
@@ -177,6 +178,7 @@ def test_the_fine_layer_holds_a_steady_hookean_creep_over_1e5_relaxation_times()
     assert c.compliance[late].max() / c.compliance[late].min() - 1.0 < 0.01
 
 
+@pytest.mark.slow  # over 15 s: the default run stays under 10 minutes
 def test_kelvin_voigt_creep_is_retarded_by_its_dashpot():
     """G = 1 Pa, viscosity 50 mPa s, no relaxation: J = (1 - exp(-t G / eta)) / G with
     eta = 50 mPa s + the water's; ``implicit`` takes the stiff dashpot at the flow's step."""
@@ -231,6 +233,7 @@ def test_the_built_in_laws_models_are_their_closed_forms():
     assert hookean.complex_modulus(w) == pytest.approx(np.full(3, 2.0 + 0j), rel=1e-9)
 
 
+@pytest.mark.slow  # over 15 s: the default run stays under 10 minutes
 def test_rheology_command_sweeps_gathers_and_draws(tmp_path):
     """The frequency sweep as a multirun: one dataset over frequency with CF units and the
     model beside it, the figure, the table; a run that fails (too stiff for its fixed dt) is
@@ -308,6 +311,7 @@ def test_fit_recovers_the_laws_settings_from_its_own_curves(tmp_path):
         fit(sample, read_data(creep_csv), ["k"])
 
 
+@pytest.mark.slow  # over 15 s: the default run stays under 10 minutes
 def test_fit_command_confirms_a_short_creep(tmp_path):
     """``fit`` on a Maxwell creep over 1.5 s (G = 1 Pa, lambda = 0.5 s): the fitted law's
     simulated creep is within 10 % of the data once the gap has started (measured: 3 %)."""
