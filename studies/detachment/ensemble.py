@@ -32,6 +32,7 @@ one whose median detachment time is the paper's 5.67 s)::
 from __future__ import annotations
 
 import argparse
+import functools
 import subprocess
 import sys
 import time
@@ -88,6 +89,12 @@ def run_part(part: str, args: argparse.Namespace) -> float:
     return time.perf_counter() - start
 
 
+@functools.cache
+def _collected(part: str):
+    """One part's sweep gathered (``biofilm_ib.collect``), once per analysis."""
+    return biofilm_ib.collect(RUNS / part)
+
+
 def runs(parts: list[str], convergence_g: float) -> pd.DataFrame:
     """One row per run of the parts that have a sweep folder: ``part`` first (a parameter
     point of its own), then the settings, the status and the detachment summary (the dt and
@@ -96,7 +103,7 @@ def runs(parts: list[str], convergence_g: float) -> pd.DataFrame:
     for part in parts:
         if not (RUNS / part / "multirun.yaml").exists():
             continue
-        collected = biofilm_ib.collect(RUNS / part)
+        collected = _collected(part)
         if not (collected.status == "complete").any():
             continue  # started, nothing complete yet: reported as not run
         frame = ensemble.runs_table(collected)[0]
@@ -210,6 +217,7 @@ def convergence(table: pd.DataFrame, frame: pd.DataFrame, g: float) -> list[str]
         return []
     ref = rows.loc["coarse"]
     reference = _censored(frame, "coarse", g)
+    m_ref, lo_ref, hi_ref, text_ref = _median(ref, frame)
     out = []
     for part in ("dt", "fine"):
         if part not in rows.index:
@@ -218,7 +226,6 @@ def convergence(table: pd.DataFrame, frame: pd.DataFrame, g: float) -> list[str]
         other = rows.loc[part]
         logrank = stats.logrank(_censored(frame, part, g), reference)
         m, lo, hi, text = _median(other, frame)
-        m_ref, lo_ref, hi_ref, text_ref = _median(ref, frame)
         inside = lo <= m_ref <= hi and lo_ref <= m <= hi_ref
         out.append(f"- {part} ({other.grid}, dt {other['dt']:g} s, {other.complete} of "
                    f"{other.runs} runs complete): median {text} against {text_ref}: "
@@ -249,7 +256,7 @@ def early_response(g: float) -> pd.DataFrame:
     for part in PARTS:
         if not (RUNS / part / "multirun.yaml").exists():
             continue
-        ds = in_seconds(biofilm_ib.collect(RUNS / part))
+        ds = in_seconds(_collected(part))
         keep = ds.status.values == "complete"
         if "spring.G" in ds.coords:
             keep &= np.isclose(ds["spring.G"].values, g)
@@ -289,8 +296,7 @@ def stiffness_lines(frame: pd.DataFrame, table: pd.DataFrame, g: float) -> list[
     ratio = k["fine"] / k["coarse"]
     law = coarse_law(frame)
     median = float(law.median(g * ratio))
-    share = float(stats.norm.cdf((np.log(END) - np.log(median))
-                                 / law.sigma))
+    share = float(stats.norm.cdf((np.log(END) - np.log(median)) / law.sigma))
     row = fine.iloc[0]
     inside = row.p_detached_lower <= share <= row.p_detached_upper
     calibrated = law.load_at(PAPER_TIME)

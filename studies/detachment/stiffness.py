@@ -67,7 +67,8 @@ def stem_stiffness(overrides: list[str], seed: int) -> dict:
     k_ff = stiffness[free][:, free]
     rhs = -(stiffness[free] @ fixed)
     diagonal = k_ff.diagonal()
-    jacobi = diags(np.where(diagonal > 0, 1.0 / np.where(diagonal > 0, diagonal, 1.0), 1.0))
+    diagonal[diagonal <= 0] = 1.0  # a particle without links: its row is zero, any scale works
+    jacobi = diags(1.0 / diagonal)
     u, info = cg(k_ff, rhs, M=jacobi, rtol=1e-9, maxiter=20000)
     if info != 0:
         raise SystemExit(f"stiffness.py: CG did not converge ({info}) at {overrides}")
