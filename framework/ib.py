@@ -81,6 +81,8 @@ class SpreadingOperator:
         self.n_particles = positions.shape[0]
         stencils = _stencils(grid, kernel, positions)
         self.components = tuple(self._component(stencils, c) for c in range(grid.dim))
+        self._matrix: sp.csr_matrix | None = None
+        self._transpose: sp.csr_matrix | None = None
 
     def _component(self, stencils: dict, c: int) -> ComponentWeights:
         grid = self.grid
@@ -108,18 +110,31 @@ class SpreadingOperator:
         the component array sizes)``: row ``i * dim + c`` is particle ``i``'s component ``c``,
         the columns are the components' ravelled arrays concatenated in order (wall rows
         included, with zero weight), so ``J @ u == interpolate(u).ravel()``.  Spreading is
-        ``J.T / h**dim``."""
-        dim = self.grid.dim
-        rows, cols, values = [], [], []
-        offset = 0
-        for c, cw in enumerate(self.components):
-            rows.append(np.repeat(np.arange(self.n_particles) * dim + c, cw.index.shape[1]))
-            cols.append(cw.index.ravel() + offset)
-            values.append(cw.weight.ravel())
-            offset += int(np.prod(self.grid.velocity_shape(c)))
-        return sp.csr_matrix((np.concatenate(values), (np.concatenate(rows),
-                                                       np.concatenate(cols))),
-                             shape=(self.n_particles * dim, offset))
+        ``J.T / h**dim``.  Built once per operator; a node a stencil reaches twice (folded at
+        a wall) is one entry."""
+        if self._matrix is None:
+            dim = self.grid.dim
+            offsets = np.cumsum([0] + [int(np.prod(self.grid.velocity_shape(c)))
+                                       for c in range(dim)])
+            # rows in the order particle, component; each row one stencil
+            index = np.stack([cw.index + offsets[c] for c, cw in enumerate(self.components)],
+                             axis=1)
+            weight = np.stack([cw.weight for cw in self.components], axis=1)
+            width = index.shape[2]
+            matrix = sp.csr_matrix((weight.ravel(), index.ravel(),
+                                    np.arange(0, index.size + 1, width)),
+                                   shape=(self.n_particles * dim, int(offsets[-1])))
+            matrix.sum_duplicates()
+            self._matrix = matrix
+        return self._matrix
+
+    def spreading_matrix(self) -> sp.csr_matrix:
+        """``J.T`` as a row-compressed matrix (built once per operator), for repeated
+        spreading: ``spreading_matrix() @ F.ravel() / h**dim`` is ``spread(F)`` concatenated,
+        to round-off (the sums in another order)."""
+        if self._transpose is None:
+            self._transpose = self.interpolation_matrix().T.tocsr()
+        return self._transpose
 
     def interpolate(self, velocity: tuple[np.ndarray, ...], lid_velocity: float = 0.0
                     ) -> np.ndarray:

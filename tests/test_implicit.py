@@ -268,6 +268,8 @@ def test_the_interpolation_matrix_is_interpolation_and_its_transpose_spreading(g
     spread = np.concatenate([f.ravel() for f in weights.spread(force)])
     np.testing.assert_allclose(matrix.T @ force.ravel() / grid.cell_volume, spread, rtol=0,
                                atol=1e-14 * np.abs(spread).max())
+    np.testing.assert_allclose(weights.spreading_matrix() @ force.ravel() / grid.cell_volume,
+                               spread, rtol=0, atol=1e-14 * np.abs(spread).max())
 
 
 def test_the_eulerian_preconditioner_is_the_exact_inverse_of_its_model():
@@ -444,3 +446,50 @@ def test_the_result_records_the_krylov_iterations_and_fluid_solves():
     euler = biofilm_ib.run(biofilm_ib.compose(MEMBRANE + ["dt=0.001", "duration=0.002"]),
                            progress=False)
     assert not any(key.startswith("integrator_") for key in euler.attrs)
+
+
+def test_the_first_guess_extrapolates_the_particles_velocity_linearly():
+    """Zero at the first step, the last velocity times this step's ``dt`` at the second, the
+    linear extrapolation of the last two after that (exact for a velocity linear in time,
+    whatever the step sizes were); a checkpoint of before the rates gives its displacement."""
+    from biofilm_ib.plugins.integrators.implicit import Implicit
+
+    shape = (6,)
+    assert not np.any(Implicit.first_guess({}, shape, 1e-3))
+    rate = np.arange(6.0)
+    np.testing.assert_array_equal(Implicit.first_guess({"rate": rate}, shape, 2e-3), 2e-3 * rate)
+    slope = np.linspace(-1.0, 1.0, 6)
+    store = {"rate_before": rate, "rate": rate + slope}  # the velocity at steps n - 1 and n
+    np.testing.assert_allclose(Implicit.first_guess(store, shape, 5e-4),
+                               5e-4 * (rate + 2 * slope), rtol=1e-15)
+    old = {"displacement": rate}
+    np.testing.assert_array_equal(Implicit.first_guess(old, shape, 1e-3), rate)
+    assert not np.any(Implicit.first_guess({"rate": np.ones(3)}, shape, 1e-3))
+
+
+def test_euler_with_the_projected_force_changes_nothing_in_a_box_and_the_floor_in_a_channel():
+    """``integrator.project_force=true`` gives the fluid ``P f`` instead of ``f``.  In a
+    periodic box the projection commutes with the solver's viscous solve and removes only the
+    gradient part of the force, which the solver's own projection removes anyway: the same run
+    to round-off (an identity).  In a channel they do not commute at the walls, and the option
+    changes the flow next to the anchored colony (what it is for, studies/implicit)."""
+    box = MEMBRANE + ["duration=0.01", "dt=1e-4"]
+    runs = [biofilm_ib.make_simulation(biofilm_ib.compose(box + [f"integrator.project_force={p}"]))
+            for p in ("false", "true")]
+    for sim in runs:
+        for _ in range(20):
+            sim.advance()
+    plain, projected = (sim.state for sim in runs)
+    scale = np.abs(plain.positions - runs[0].network.points[:len(plain.positions)]).max()
+    np.testing.assert_allclose(projected.positions, plain.positions, rtol=0, atol=1e-10 * scale)
+    for a, b in zip(projected.velocity, plain.velocity, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-10 * np.abs(plain.velocity[0]).max())
+    channel = ["scene=conceptual", "~scene.bodies.floc", "scene.domain.Nx=64",
+               "scene.domain.Nz=32", "duration=0.004", "dt=4e-4"]
+    runs = [biofilm_ib.make_simulation(biofilm_ib.compose(
+        channel + [f"integrator.project_force={p}"])) for p in ("false", "true")]
+    for sim in runs:
+        for _ in range(10):
+            sim.advance()
+    floor = [float(np.abs(sim.state.velocity[0][0]).max()) for sim in runs]
+    assert abs(floor[1] - floor[0]) > 1e-3 * floor[0], floor

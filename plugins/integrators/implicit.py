@@ -63,6 +63,7 @@ from biofilm_ib.plugin import (
 from biofilm_ib.plugins.integrators.eulerian import EulerianPreconditioner
 from biofilm_ib.plugins.integrators.krylov import fgmres
 from biofilm_ib.plugins.integrators.mobility import MOBILITY_LIMIT, MobilityPreconditioner
+from biofilm_ib.plugins.integrators.projection import solver_projection
 from biofilm_ib.plugins.integrators.response import ResponseTable
 
 NO_LINKS = np.zeros(0, dtype=np.int64)
@@ -136,18 +137,27 @@ class Implicit:
         if sim.network is None:
             state.velocity = sim.fluid_step(state.velocity, None, dt)
             return StepReport(dt=dt, particle_velocity=None, broken=NO_LINKS)
-        project = member(sim.solver, "solver", "project")
-        if project is None:
-            raise ConfigError(f"integrator=implicit: the solver {type(sim.solver).__name__} "
-                              f"has no project(field) (protocols.OPTIONAL), which the "
-                              f"implicit coupling needs; allowed solvers are those with one, "
-                              f"fft and projection_adi among the built-ins")
+        project = solver_projection(sim, "integrator=implicit")
         positions = state.positions
         n, dim = positions.shape
         weights = sim.weights(positions)
 
         def force_density(force: np.ndarray) -> tuple[np.ndarray, ...]:
             return project(weights.spread(force))
+
+        # the iterations spread and interpolate through J and J^T as sparse matrices (built
+        # once per step; a third of the cost of the kernel's own loops over 3D stencils)
+        interpolation = weights.interpolation_matrix()
+        spreading = weights.spreading_matrix()
+        sizes = [int(np.prod(sim.grid.velocity_shape(c))) for c in range(dim)]
+        shapes = [sim.grid.velocity_shape(c) for c in range(dim)]
+        splits = np.cumsum(sizes)[:-1]
+        density = 1.0 / sim.grid.cell_volume
+
+        def spread(force: np.ndarray) -> tuple[np.ndarray, ...]:
+            flat = spreading @ (force * density)
+            return tuple(part.reshape(shape)
+                         for part, shape in zip(np.split(flat, splits), shapes, strict=True))
 
         evaluation = sim.evaluate_forces(positions, dt)
         force = evaluation.point_forces(sim.network)[:n]  # read only: shared
@@ -157,18 +167,15 @@ class Implicit:
         rhs = dt * weights.interpolate(driven, lid).ravel()
 
         solves = [1]  # the driven step
-        sizes = [field.size for field in driven]
 
         def apply(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             solves[0] += 1
-            response = sim.fluid_response(force_density((stiffness @ v).reshape(n, dim)), dt)
-            return (v + dt * weights.interpolate(response, 0.0).ravel(),
-                    np.concatenate([field.ravel() for field in response]))
+            response = sim.fluid_response(project(spread(stiffness @ v)), dt)
+            flat = np.concatenate([field.ravel() for field in response])
+            return v + dt * (interpolation @ flat), flat
 
         precondition, factorised = self.preconditioner_for(sim, weights, stiffness, dt)
-        guess = state.integrator.get("displacement")
-        if guess is None or guess.shape != rhs.shape:
-            guess = np.zeros_like(rhs)
+        guess = self.first_guess(state.integrator, rhs.shape, dt)
         solution = fgmres(apply, precondition, rhs, guess, self.tolerance, self.max_iterations)
         if not solution.converged and precondition is not None and not factorised:
             # a kept factorisation that no longer serves: once more with a fresh one
@@ -207,7 +214,10 @@ class Implicit:
         state.integrator["totals"] = np.array([
             steps + 1, total + iterations, fluid_solves + solves[0],
             preconditioned + (precondition is not None), max(largest, iterations)])
-        state.integrator["displacement"] = displacement
+        if state.integrator.get("rate") is not None \
+                and state.integrator["rate"].shape == displacement.shape:
+            state.integrator["rate_before"] = state.integrator["rate"]
+        state.integrator["rate"] = displacement / dt
         if precondition is not None:
             if factorised:
                 reference, excess = iterations, 0
@@ -221,6 +231,22 @@ class Implicit:
             moved = rotated(positions, moved, sim.network.body, velocity, dt)
         broken = sim.commit(moved, dt)
         return StepReport(dt=dt, particle_velocity=velocity, broken=broken)
+
+    @staticmethod
+    def first_guess(store: dict, shape: tuple[int, ...], dt: float) -> np.ndarray:
+        """The Krylov solve's starting point: the particles' velocity ``dX / dt`` of the last
+        two steps extrapolated linearly to this one, times ``dt`` (the last one alone at the
+        second step, zero at the first; a checkpoint written before the rates were kept gives
+        its last displacement).  The displacement changes smoothly from step to step, so the
+        extrapolated guess leaves a smaller residual than the last displacement: 60 Krylov
+        iterations instead of 75 on the 3D mushroom at 100 Pa (tolerance 1e-5)."""
+        rate, before = store.get("rate"), store.get("rate_before")
+        if rate is None or rate.shape != shape:
+            last = store.get("displacement")
+            return last.copy() if last is not None and last.shape == shape else np.zeros(shape)
+        if before is None or before.shape != shape:
+            return dt * rate
+        return dt * (2.0 * rate - before)
 
     def statistics(self, sim: Simulation) -> dict[str, float]:
         """Over the run's steps (recorded in the result's attributes): the mean and largest

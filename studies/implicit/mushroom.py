@@ -30,10 +30,13 @@ SCENE = ["scene=mushroom", "scene.network.coefficient=null", "observers.figure=f
          "observers.snapshots=false", "observers.progress=false", "+observers=tip", "dt=auto"]
 
 
-def measure(G: float, integrator: str, duration: float) -> dict:
-    """One run of the mushroom: its cost and the quantities the integrators are compared on."""
+def measure(G: float, integrator: str, duration: float, tolerance: float | None = None) -> dict:
+    """One run of the mushroom: its cost and the quantities the integrators are compared on
+    (``tolerance``: the implicit solve's, where not the default)."""
+    extra = [] if tolerance is None or integrator != "implicit" else \
+        [f"integrator.tolerance={tolerance}"]
     cfg = biofilm_ib.compose([*SCENE, f"spring.G={G}", f"integrator={integrator}",
-                              f"duration={duration}"])
+                              f"duration={duration}", *extra])
     start = time.perf_counter()
     ds = biofilm_ib.run(cfg, progress=False)
     wall = time.perf_counter() - start
@@ -82,15 +85,19 @@ def main() -> None:
                         help="the implicit run's simulated time (s); 0 skips it")
     parser.add_argument("--window", type=float, default=0.05,
                         help="the comparison window (s); 0 skips it")
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help="the implicit Krylov solve's relative residual (default: the "
+                             "integrator's)")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     rows = []
     if args.window > 0:
         for integrator in ("implicit", "euler"):
-            rows.append({"run": "window", **measure(args.G, integrator, args.window)})
+            rows.append({"run": "window",
+                         **measure(args.G, integrator, args.window, args.tolerance)})
             print(rows[-1], flush=True)
     if args.duration > 0:
-        rows.append({"run": "long", **measure(args.G, "implicit", args.duration)})
+        rows.append({"run": "long", **measure(args.G, "implicit", args.duration, args.tolerance)})
         print(rows[-1], flush=True)
     frame = pd.DataFrame(rows)
     frame.to_csv(HERE / "mushroom.csv", index=False)

@@ -6,9 +6,10 @@ colony without the floc, for 1.5 s of shear, side by side in one run::
 
 Per G: steps, wall time per simulated second, mean Krylov iterations and fluid solves per step
 (the result's ``integrator_*`` attributes), and where ``euler`` runs too (G up to
-``--euler-up-to``: at 1 kPa it needs 330 000 steps, about 25 minutes here) the agreement of the
-colony's top displacement (the ``tip`` observer), the floor's shear stress (mean over the last
-third of the run) and the broken-link count.  Writes ``study.csv``, ``study.md`` and
+``--euler-up-to``: at 1 kPa it needs 330 000 steps, about 25 minutes here; once as the paper's
+scheme, once with the spread force projected, ``integrator.project_force=true``) the agreement
+of the colony's top displacement (the ``tip`` observer), the floor's shear stress (mean over
+the last third of the run) and the broken-link count.  Writes ``study.csv``, ``study.md`` and
 ``study.png`` next to this file.
 """
 
@@ -29,9 +30,17 @@ SCENE = ["scene=conceptual", "~scene.bodies.floc", "observers.figure=false",
          "observers.snapshots=false", "observers.progress=false", "+observers=tip"]
 
 
+#: the runs compared, by label: ``euler_projected`` is the paper's scheme with the spread
+#: force projected before the fluid step (``integrator.project_force=true``), the fluid
+#: response ``implicit`` uses; it isolates what the two integrators differ in beyond O(dt)
+RUNS = {"implicit": ["integrator=implicit"], "euler": ["integrator=euler"],
+        "euler_projected": ["integrator=euler", "integrator.project_force=true"]}
+
+
 def measure(G: float, integrator: str, duration: float) -> dict:
-    """One run: its cost and the quantities the two integrators are compared on."""
-    cfg = biofilm_ib.compose([*SCENE, f"spring.G={G}", f"integrator={integrator}",
+    """One run (``integrator`` a label of ``RUNS``): its cost and the quantities the
+    integrators are compared on."""
+    cfg = biofilm_ib.compose([*SCENE, f"spring.G={G}", *RUNS[integrator],
                               f"duration={duration}", "dt=auto"])
     start = time.perf_counter()
     ds = biofilm_ib.run(cfg, progress=False)
@@ -47,25 +56,38 @@ def measure(G: float, integrator: str, duration: float) -> dict:
             "broken_links": int(ds.broken_links[-1])}
 
 
+def _differences(i: pd.Series, group: pd.DataFrame, label: str) -> list[str]:
+    """The tip's and the floor stress's relative difference of implicit from the run
+    ``label`` (dashes where it did not run)."""
+    e = group[group.integrator == label]
+    if e.empty:
+        return ["-", "-"]
+    e = e.iloc[0]
+    return [f"{abs(i.tip_um - e.tip_um) / abs(e.tip_um):.2%}",
+            f"{abs(i.floor_stress_Pa - e.floor_stress_Pa) / abs(e.floor_stress_Pa):.2%}"]
+
+
 def table(frame: pd.DataFrame) -> str:
-    """The markdown table: one row per G, implicit beside euler."""
+    """The markdown table: one row per G, implicit beside euler (and beside euler with the
+    projected force, where it ran)."""
     rows = ["| G (Pa) | implicit steps | implicit s/s | iterations | fluid solves/step | "
             "euler steps | euler s/s | tip implicit (um) | tip difference | floor stress "
-            "difference | broken links implicit / euler |",
-            "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+            "difference | tip difference, projected force | floor stress difference, "
+            "projected force | broken links implicit / euler |",
+            "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+            "| ---: |"]
     for G, group in frame.groupby("G_Pa"):
         i = group[group.integrator == "implicit"].iloc[0]
         e = group[group.integrator == "euler"]
         cells = [f"{G:g}", f"{i.steps}", f"{i.wall_per_simulated_s:.3g}",
                  f"{i.krylov_iterations:.1f}", f"{i.fluid_solves_per_step:.1f}"]
         if e.empty:
-            cells += ["-", "-", f"{i.tip_um:.3f}", "-", "-", f"{i.broken_links} / -"]
+            cells += ["-", "-"]
         else:
-            e = e.iloc[0]
-            cells += [f"{e.steps}", f"{e.wall_per_simulated_s:.3g}", f"{i.tip_um:.3f}",
-                      f"{abs(i.tip_um - e.tip_um) / abs(e.tip_um):.2%}",
-                      f"{abs(i.floor_stress_Pa - e.floor_stress_Pa) / abs(e.floor_stress_Pa):.2%}",
-                      f"{i.broken_links} / {e.broken_links}"]
+            cells += [f"{e.iloc[0].steps}", f"{e.iloc[0].wall_per_simulated_s:.3g}"]
+        cells.append(f"{i.tip_um:.3f}")
+        cells += _differences(i, group, "euler") + _differences(i, group, "euler_projected")
+        cells.append(f"{i.broken_links} / {'-' if e.empty else e.iloc[0].broken_links}")
         rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows) + "\n"
 
@@ -78,7 +100,7 @@ def figure(frame: pd.DataFrame, path: Path) -> None:
 
     fig, (cost, its) = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
     for name, marker in (("euler", "s"), ("implicit", "o")):
-        part = frame[frame.integrator == name].sort_values("G_Pa")
+        part = frame[frame.integrator == name].sort_values("G_Pa")  # projected: as euler
         cost.loglog(part.G_Pa, part.wall_per_simulated_s, marker=marker, label=name)
     cost.set_xlabel("G (Pa)")
     cost.set_ylabel("wall time per simulated second (s)")
@@ -107,8 +129,8 @@ def main() -> None:
     warnings.simplefilter("ignore")
     records = []
     for G in args.G:
-        for integrator in ("implicit", "euler"):
-            if integrator == "euler" and G > args.euler_up_to:
+        for integrator in RUNS:
+            if integrator != "implicit" and G > args.euler_up_to:
                 continue
             records.append(measure(G, integrator, args.duration))
             r = records[-1]
