@@ -18,7 +18,9 @@ gradient part of a force only ever feeds the pressure.  The fluid step is linear
 
 an operator similar to ``I + dt M^1/2 K M^1/2`` (``M = J R S``): real eigenvalues >= 1.  It is
 solved for ``dX`` by flexible GMRES (``krylov.py``), matrix-free (one spread, one fluid
-response, one interpolation per iteration), warm-started from the previous step's ``dX``.
+response, one interpolation per iteration, the first and last through ``J`` as a sparse
+matrix), started from the particles' velocity of the last two steps extrapolated linearly
+(``first_guess``).
 Then ``u^{n+1} = u_F - R S K dX``, combined from the responses the iterations computed (no
 closing fluid solve), the particles move with ``J u^{n+1}`` (each body's rigid rotation along
 its arc, ``rotated``: a straight step would stretch a rotating stiff body every step and brake
@@ -97,7 +99,11 @@ class Implicit:
 
     def __init__(self,
                  tolerance: Annotated[float, Doc("1", "relative residual of the Krylov solve "
-                                                      "of the particle displacement")] = 1e-8,
+                                                      "of the particle displacement, relative "
+                                                      "to the displacement the flow alone "
+                                                      "gives (1e-4 takes a third of the "
+                                                      "iterations in 3D, where no "
+                                                      "preconditioner fits)")] = 1e-8,
                  max_iterations: Annotated[int, Doc("", "Krylov iterations (fluid solves) a "
                                                         "step may take")] = 400,
                  rotations: Annotated[bool, Doc("", "move each body's rigid rotation along its "
@@ -146,7 +152,7 @@ class Implicit:
             return project(weights.spread(force))
 
         # the iterations spread and interpolate through J and J^T as sparse matrices (built
-        # once per step; a third of the cost of the kernel's own loops over 3D stencils)
+        # once per step; about half the cost of the kernel's own loops over 3D stencils)
         interpolation = weights.interpolation_matrix()
         spreading = weights.spreading_matrix()
         sizes = [int(np.prod(sim.grid.velocity_shape(c))) for c in range(dim)]

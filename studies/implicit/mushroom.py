@@ -2,13 +2,15 @@
 at ``dt: auto`` to 6 s, and beside it ``implicit`` against ``euler`` (both at ``dt: auto``) over
 a window short enough for ``euler`` to afford::
 
-    .venv/bin/python studies/implicit/mushroom.py [--G 100] [--duration 6] [--window 0.05]
+    .venv/bin/python studies/implicit/mushroom.py [--G 100] [--duration 6] [--window 0.25]
+        [--tolerance 1e-4]
 
 The long run gives the cost (wall time, per simulated second, steps, mean Krylov iterations and
 fluid solves per step) and what the mushroom does (its tip's displacement, the floor's shear
 stress over the last tenth of the run, the broken links); the window compares the two
 integrators on the same quantities at its end.  Writes ``mushroom.csv`` and ``mushroom.md``
-next to this file.  ``--duration 0`` skips the long run.
+next to this file.  ``--duration 0`` skips the long run.  The defaults make the committed
+table (about 15 minutes on the 2-core development machine).
 """
 
 from __future__ import annotations
@@ -42,7 +44,9 @@ def measure(G: float, integrator: str, duration: float, tolerance: float | None 
     wall = time.perf_counter() - start
     t = ds.time.values
     late = t >= t[-1] - duration / 10
+    tolerance_used = float(cfg.integrator.tolerance) if integrator == "implicit" else np.nan
     return {"G_Pa": G, "integrator": integrator, "duration_s": duration,
+            "tolerance": tolerance_used,
             "dt_s": float(ds.attrs["dt"]), "steps": int(ds.attrs["steps"]), "wall_s": wall,
             "wall_per_simulated_s": wall / t[-1],
             "krylov_iterations": ds.attrs.get("integrator_krylov_iterations_mean", np.nan),
@@ -56,13 +60,16 @@ def measure(G: float, integrator: str, duration: float, tolerance: float | None 
 
 
 def table(frame: pd.DataFrame) -> str:
-    rows = ["| run | integrator | duration (s) | dt (s) | steps | wall (s) | s/s | iterations | "
-            "fluid solves/step | tip x (um) | tip z (um) | floor stress (Pa) | broken links |",
+    rows = ["| run | integrator | tolerance | duration (s) | dt (s) | steps | wall (s) | s/s | "
+            "iterations | fluid solves/step | tip x (um) | tip z (um) | floor stress (Pa) | "
+            "broken links |",
             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-            "| ---: |"]
+            "| ---: | ---: |"]
     for _, r in frame.iterrows():
         its = "-" if np.isnan(r.krylov_iterations) else f"{r.krylov_iterations:.1f}"
-        rows.append(f"| {r.run} | {r.integrator} | {r.duration_s:g} | {r.dt_s:.3g} | {r.steps} "
+        tolerance = "-" if np.isnan(r.tolerance) else f"{r.tolerance:g}"
+        rows.append(f"| {r.run} | {r.integrator} | {tolerance} | {r.duration_s:g} | "
+                    f"{r.dt_s:.3g} | {r.steps} "
                     f"| {r.wall_s:.0f} | {r.wall_per_simulated_s:.3g} | {its} | "
                     f"{r.fluid_solves_per_step:.1f} | {r.tip_x_um:.3f} | {r.tip_z_um:.3f} | "
                     f"{r.floor_stress_Pa:.3e} | {r.broken_links} |")
@@ -83,11 +90,12 @@ def main() -> None:
     parser.add_argument("--G", type=float, default=100.0, help="shear modulus (Pa)")
     parser.add_argument("--duration", type=float, default=6.0,
                         help="the implicit run's simulated time (s); 0 skips it")
-    parser.add_argument("--window", type=float, default=0.05,
+    parser.add_argument("--window", type=float, default=0.25,
                         help="the comparison window (s); 0 skips it")
-    parser.add_argument("--tolerance", type=float, default=None,
-                        help="the implicit Krylov solve's relative residual (default: the "
-                             "integrator's)")
+    parser.add_argument("--tolerance", type=float, default=1e-4,
+                        help="the implicit Krylov solve's relative residual (the "
+                             "integrator's default is 1e-8; 1e-4 moves the tip at 6 s by "
+                             "less than 1 nm, README.md)")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     rows = []

@@ -3,6 +3,7 @@ colony without the floc, for 1.5 s of shear, side by side in one run::
 
     .venv/bin/python studies/implicit/study.py [--G 1 10 100 1000 10000] [--duration 1.5]
         [--euler-up-to 100] [--merge]
+    .venv/bin/python studies/implicit/study.py --timing 3
 
 Per G: steps, wall time per simulated second, mean Krylov iterations and fluid solves per step
 (the result's ``integrator_*`` attributes), and where ``euler`` runs too (G up to
@@ -117,6 +118,32 @@ def figure(frame: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
+def timing(rounds: int, duration: float) -> None:
+    """The issue's cost numbers timed in ``rounds`` interleaved rounds, so that the machine's
+    changing speed cancels: per round ``implicit`` at 10 Pa to 10 kPa and the paper's ``euler``
+    at 1 Pa, all at ``dt: auto``.  Prints, from the medians over the rounds, the spread of
+    implicit's wall time per simulated second from 10 Pa to 10 kPa and the moonshot ratio,
+    implicit at 1 kPa over euler at 1 Pa (each round's ratio too)."""
+    stiff = (10.0, 100.0, 1e3, 1e4)
+    times: dict[float, list[float]] = {G: [] for G in (*stiff, 1.0)}
+    for k in range(rounds):
+        for G in stiff:
+            times[G].append(measure(G, "implicit", duration)["wall_per_simulated_s"])
+        times[1.0].append(measure(1.0, "euler", duration)["wall_per_simulated_s"])
+        print(f"round {k}: " + ", ".join(f"implicit {G:g} Pa {times[G][-1]:.3g}" for G in stiff)
+              + f", euler 1 Pa {times[1.0][-1]:.3g} s/s; 1 kPa / 1 Pa "
+              f"{times[1e3][-1] / times[1.0][-1]:.2f}", flush=True)
+    median = {G: float(np.median(v)) for G, v in times.items()}
+    spread = max(median[G] for G in stiff) / min(median[G] for G in stiff)
+    ratios = np.array(times[1e3]) / np.array(times[1.0])
+    print("medians (s per simulated s): " + ", ".join(f"{G:g} Pa {median[G]:.3g}"
+                                                      for G in stiff)
+          + f"; euler at 1 Pa {median[1.0]:.3g}")
+    print(f"implicit from 10 Pa to 10 kPa varies {spread:.2f} times; implicit at 1 kPa costs "
+          f"{np.median(ratios):.2f} times euler at 1 Pa (rounds {ratios.min():.2f}-"
+          f"{ratios.max():.2f})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--G", type=float, nargs="+", default=[1.0, 10.0, 100.0, 1e3, 1e4])
@@ -125,8 +152,15 @@ def main() -> None:
                         help="largest G (Pa) at which euler runs too")
     parser.add_argument("--merge", action="store_true",
                         help="keep the other G values of study.csv (rerun some rows)")
+    parser.add_argument("--timing", type=int, default=0, metavar="N",
+                        help="only time N interleaved rounds of implicit at 10 Pa to 10 kPa "
+                             "and euler at 1 Pa: the cost spread and the moonshot ratio, with "
+                             "the machine's changing speed cancelled")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
+    if args.timing:
+        timing(args.timing, args.duration)
+        return
     records = []
     for G in args.G:
         for integrator in RUNS:
