@@ -148,11 +148,8 @@ class Implicit:
         n, dim = positions.shape
         weights = sim.weights(positions)
 
-        def force_density(force: np.ndarray) -> tuple[np.ndarray, ...]:
-            return project(weights.spread(force))
-
-        # the iterations spread and interpolate through J and J^T as sparse matrices (built
-        # once per step; about half the cost of the kernel's own loops over 3D stencils)
+        # the step spreads and interpolates through J and J^T as sparse matrices (built once
+        # per step; about half the cost of the kernel's own loops over 3D stencils)
         interpolation = weights.interpolation_matrix()
         spreading = weights.spreading_matrix()
         sizes = [int(np.prod(sim.grid.velocity_shape(c))) for c in range(dim)]
@@ -160,10 +157,11 @@ class Implicit:
         splits = np.cumsum(sizes)[:-1]
         density = 1.0 / sim.grid.cell_volume
 
-        def spread(force: np.ndarray) -> tuple[np.ndarray, ...]:
-            flat = spreading @ (force * density)
-            return tuple(part.reshape(shape)
-                         for part, shape in zip(np.split(flat, splits), shapes, strict=True))
+        def force_density(force: np.ndarray) -> tuple[np.ndarray, ...]:
+            """The projected force density of particle forces (``n dim``, flat or not)."""
+            flat = spreading @ (force.ravel() * density)
+            return project(tuple(part.reshape(shape) for part, shape
+                                 in zip(np.split(flat, splits), shapes, strict=True)))
 
         evaluation = sim.evaluate_forces(positions, dt)
         force = evaluation.point_forces(sim.network)[:n]  # read only: shared
@@ -176,7 +174,7 @@ class Implicit:
 
         def apply(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             solves[0] += 1
-            response = sim.fluid_response(project(spread(stiffness @ v)), dt)
+            response = sim.fluid_response(force_density(stiffness @ v), dt)
             flat = np.concatenate([field.ravel() for field in response])
             return v + dt * (interpolation @ flat), flat
 
@@ -208,7 +206,7 @@ class Implicit:
             solves[0] += 1
         elif solution.response is not None:
             # u^{n+1} = u_F - R S K dX, by linearity from the responses GMRES applied
-            parts = np.split(solution.response, np.cumsum(sizes)[:-1])
+            parts = np.split(solution.response, splits)
             state.velocity = tuple(field - part.reshape(field.shape)
                                    for field, part in zip(driven, parts, strict=True))
         else:
