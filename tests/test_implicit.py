@@ -360,6 +360,39 @@ def test_the_response_tables_shifted_responses_are_the_fluid_solvers_responses(g
                                    atol=1e-12 * np.abs(direct).max())
 
 
+def test_the_response_table_of_each_step_size_is_computed_once_while_steps_alternate():
+    """A step that follows the particles goes up and down a ladder of sizes: the table of each
+    size (``dim * Nz`` fluid solves) is kept (``TABLE_MEMORY``), the same array as the first
+    time, and the oldest dropped beyond the limit (the newest always kept)."""
+    from biofilm_ib.plugins.integrators.implicit.response import Recent, ResponseTable
+
+    grid = GRIDS["2D channel"]
+    solver = get("solver", "fft")(grid, FluidProperties(advection=False))
+    calls = []
+
+    def response(force, step):
+        calls.append(step)
+        return solver.step(grid.zero_velocity(), solver.project(force), 0.0, step)
+
+    table = ResponseTable(grid, response)
+    first = table.table(1e-3)
+    per_table = len(calls)
+    assert per_table == sum(grid.velocity_shape(c)[0] for c in range(grid.dim))
+    for dt in (2e-3, 1e-3, 2e-3, 1e-3):
+        table.table(dt)
+    assert len(calls) == 2 * per_table
+    np.testing.assert_array_equal(table.table(1e-3), first)
+
+    recent: Recent[str] = Recent(limit=10)
+    recent.put("a", "A", 4)
+    recent.put("b", "B", 4)
+    assert recent.get("a") == "A"  # now the newest: "b" goes first
+    recent.put("c", "C", 4)
+    assert (recent.get("a"), recent.get("b"), recent.get("c")) == ("A", None, "C")
+    recent.put("d", "D", 50)  # larger than the limit: kept alone
+    assert (recent.get("a"), recent.get("c"), recent.get("d")) == (None, None, "D")
+
+
 def test_the_mobility_preconditioner_inverts_the_steps_own_operator():
     """At the positions and stiffness it is factorised for, the mobility preconditioner is the
     inverse of the implicit step's operator applied by fluid solves (a stiff 1 kPa colony at
@@ -570,8 +603,9 @@ def test_the_memory_is_a_record_a_checkpoint_encodes_and_the_legacy_keys_convert
 def test_both_preconditioners_keep_or_rebuild_by_the_one_rule_of_their_protocol():
     """``mobility`` and ``eulerian`` are ``Preconditioner``s: built block by block, applied,
     and kept while the record of their factorisation serves the step (same kind, step and
-    links, ``REUSE_EXCESS``); a block is rebuilt on its own once a particle of it is
-    ``REUSE_DRIFT h`` from where it was factorised."""
+    links, ``REUSE_EXCESS`` in all, ``REUSE_STEP_EXCESS`` at the last step); a block is
+    rebuilt on its own once a particle of it is ``REUSE_DRIFT h`` from where it was
+    factorised."""
     import dataclasses
 
     from biofilm_ib.plugins.integrators.implicit.eulerian import EulerianPreconditioner
@@ -580,6 +614,7 @@ def test_both_preconditioners_keep_or_rebuild_by_the_one_rule_of_their_protocol(
     from biofilm_ib.plugins.integrators.implicit.preconditioner import (
         REUSE_DRIFT,
         REUSE_EXCESS,
+        REUSE_STEP_EXCESS,
         Preconditioner,
     )
     from biofilm_ib.plugins.integrators.implicit.response import ResponseTable
@@ -607,6 +642,15 @@ def test_both_preconditioners_keep_or_rebuild_by_the_one_rule_of_their_protocol(
     assert mobility.keeps(made, positions, stiffness, 2e-3, blocks) is None
     assert mobility.keeps(dataclasses.replace(made, excess=REUSE_EXCESS + 1), positions,
                           stiffness, 1e-3, blocks) is None
+    # one step that cost more than REUSE_STEP_EXCESS beyond the reference: rebuilt at the next,
+    # though the excess added up is within REUSE_EXCESS (a stiff dashpot in Stokes flow)
+    once = made.after_step(1e-3, made.reference + REUSE_STEP_EXCESS, fresh=False)
+    assert (once.excess, once.last_excess) == (REUSE_STEP_EXCESS, REUSE_STEP_EXCESS)
+    assert list(mobility.keeps(once, positions, stiffness, 1e-3, blocks)) == [True, True]
+    jump = made.after_step(1e-3, made.reference + REUSE_STEP_EXCESS + 1, fresh=False)
+    assert jump.excess < REUSE_EXCESS
+    assert mobility.keeps(jump, positions, stiffness, 1e-3, blocks) is None
+    assert jump.after_step(1e-3, 2, fresh=True).last_excess == 0
     other = scipy.sparse.random(12, 12, density=0.3, random_state=4, format="csr")
     assert mobility.keeps(made, positions, other, 1e-3, blocks) is None
     assert eulerian.keeps(made, positions, stiffness, 1e-3, [np.arange(12)]) is None

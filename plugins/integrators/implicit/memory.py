@@ -78,14 +78,19 @@ class Factorisation:
     #: per block, how many times it has been factorised (the in-memory preconditioner is the
     #: State's while its own counts are these)
     count: np.ndarray
+    #: the iterations the last step took beyond ``reference`` (0 in checkpoints written before
+    #: it was kept)
+    last_excess: int = 0
 
     def after_step(self, dt: float, iterations: int, fresh: bool) -> Factorisation:
         """The record once a step of ``iterations`` Krylov iterations used it; ``fresh``: it
         was factorised for that step (it becomes the reference)."""
         if fresh:
-            return dataclasses.replace(self, dt=dt, reference=iterations, excess=0)
-        return dataclasses.replace(
-            self, dt=dt, excess=self.excess + max(iterations - self.reference, 0))
+            return dataclasses.replace(self, dt=dt, reference=iterations, excess=0,
+                                       last_excess=0)
+        excess = max(iterations - self.reference, 0)
+        return dataclasses.replace(self, dt=dt, excess=self.excess + excess,
+                                   last_excess=excess)
 
 
 @dataclass(frozen=True)

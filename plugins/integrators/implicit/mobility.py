@@ -28,7 +28,7 @@ import scipy.sparse as sp
 
 from biofilm_ib.plugin import dilate
 from biofilm_ib.plugins.integrators.implicit.preconditioner import Preconditioner
-from biofilm_ib.plugins.integrators.implicit.response import ResponseTable
+from biofilm_ib.plugins.integrators.implicit.response import Recent, ResponseTable
 
 #: the largest ``N dim`` (unknowns of the implicit step) the dense factorisation takes on:
 #: 8 000 unknowns are 0.5 GB and about 3 minutes of LU on this 2-core machine
@@ -37,6 +37,9 @@ MOBILITY_LIMIT = 8_000
 BLOCK_MARGIN = 2
 #: the most faces the fluid block takes on (its entries are 8 bytes: 12 000 faces are 1.2 GB)
 BLOCK_LIMIT = 12_000
+#: bytes of fluid blocks kept, per body and step size, for a step that changes size (the
+#: newest is kept whatever its size): the flow cell's colony's are about 60 MB
+BLOCK_MEMORY = 1024 * 2**20
 
 
 class MobilityPreconditioner(Preconditioner):
@@ -51,8 +54,9 @@ class MobilityPreconditioner(Preconditioner):
         self.grid = table.grid
         #: per block: its unknowns and the LU factors of its operator
         self._lu: dict[int, tuple[np.ndarray, tuple]] = {}
-        #: per block: ``(dt, faces, R between them)``, kept while its stencils stay inside
-        self._blocks: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
+        #: per block and step size: ``(faces, R between them)``, kept while its stencils stay
+        #: inside
+        self._blocks: Recent[tuple[np.ndarray, np.ndarray]] = Recent(BLOCK_MEMORY)
 
     def blocks(self, body: np.ndarray, dim: int) -> list[np.ndarray]:
         """Every body's unknowns, a block of its own: a floc drifting through the channel is
@@ -96,13 +100,13 @@ class MobilityPreconditioner(Preconditioner):
         rows = interpolation[dofs].tocsr()
         touched = np.unique(rows.indices[rows.data != 0.0])
         jr = rows[:, touched].tocsr()
-        cached = self._blocks.get(group)
-        if cached is None or cached[0] != dt or \
-                not np.all(np.isin(touched, cached[1], assume_unique=True)):
+        cached = self._blocks.get((group, dt))
+        if cached is None or not np.all(np.isin(touched, cached[0], assume_unique=True)):
             near = self.neighbourhood(touched)
-            cached = self._blocks[group] = (dt, near, self.table.fluid_block(near, dt))
-        where = np.searchsorted(cached[1], touched)
-        fluid = cached[2][np.ix_(where, where)]
+            block = self.table.fluid_block(near, dt)
+            cached = self._blocks.put((group, dt), (near, block), block.nbytes)
+        where = np.searchsorted(cached[0], touched)
+        fluid = cached[1][np.ix_(where, where)]
         mobility = (jr @ (jr @ fluid).T).T / self.grid.cell_volume  # J R J^T / h^dim
         block = stiffness[dofs][:, dofs].tocsr()
         operator = (block.T @ mobility.T).T  # M K, sparse K on the right

@@ -12,8 +12,9 @@ step and rebuilds it after a resume.
 A factorisation is the consistent inverse of the operator at the positions and stiffness it
 was built from; it is kept while that is close to the step's (``REUSE_DRIFT``), the links are
 those it was built with, and the iterations it costs beyond those of the step it was built for
-stay within ``REUSE_EXCESS``.  The rule reads the ``Factorisation`` record of the State alone,
-so that a resumed run keeps and rebuilds exactly when an uninterrupted one does.
+stay within ``REUSE_EXCESS`` in all and ``REUSE_STEP_EXCESS`` at the last step.  The rule reads
+the ``Factorisation`` record of the State alone, so that a resumed run keeps and rebuilds exactly
+when an uninterrupted one does.
 """
 
 from __future__ import annotations
@@ -32,17 +33,22 @@ from biofilm_ib.plugins.integrators.implicit.memory import Factorisation
 REUSE_DRIFT = 0.2
 #: ... no link has broken, and the Krylov iterations the steps since took beyond those of the
 #: step it was built for add up to at most this many (a factorisation costs the mobility
-#: preconditioner of the conceptual colony as much as about 100 iterations)
+#: preconditioner of the conceptual colony as much as about 100 iterations) ...
 REUSE_EXCESS = 100
+#: ... and at the last step to at most this many: a factorisation that already cost a quarter
+#: of a new one in one step costs more than a new one at the next (in Stokes flow, a stiff
+#: dashpot's kept factorisation took 2, 59, 140 iterations on three steps, a new one 2 to 4)
+REUSE_STEP_EXCESS = REUSE_EXCESS // 4
 
 
 def serves(made: Factorisation | None, kind: str, positions: np.ndarray,
            stiffness: sp.csr_matrix, dt: float) -> bool:
     """Whether the factorisation ``made`` records may still serve a step with these positions
     (m), stiffness and ``dt`` (s) as a preconditioner of ``kind``: the same kind, step and
-    links, and its excess iterations within ``REUSE_EXCESS``."""
+    links, and its excess iterations within ``REUSE_EXCESS`` (``REUSE_STEP_EXCESS`` at the
+    last step)."""
     return bool(made is not None and made.kind == kind and made.dt == dt
-                and made.excess <= REUSE_EXCESS
+                and made.excess <= REUSE_EXCESS and made.last_excess <= REUSE_STEP_EXCESS
                 and made.positions.shape == positions.shape
                 and np.array_equal(made.indptr, stiffness.indptr)
                 and np.array_equal(made.indices, stiffness.indices))

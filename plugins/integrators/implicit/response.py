@@ -4,15 +4,19 @@ On a grid periodic along a direction, ``R`` (``Simulation.fluid_response`` after
 projection) is invariant under a shift by whole cells along it, so it is known from its
 responses to a unit force density on one face per component and per index across the walls:
 ``dim * Nz`` fluid solves in a channel (129 on the conceptual scene), once per step size
-(``table``).  ``fluid_block`` gathers from it the entries of ``R`` between any set of faces:
-the mobility preconditioner's ``J R J^T``.  (Applying all of ``R`` from the table, as a
+(``table``; kept for the last few step sizes, ``Recent``: a step that follows the particles
+goes up and down a ladder of a few sizes, and recomputing the table at each change took a third
+of a flow cell's run).  ``fluid_block`` gathers from it the entries of ``R`` between any set of
+faces: the mobility preconditioner's ``J R J^T``.  (Applying all of ``R`` from the table, as a
 convolution along the periodic axes with one dense matrix per wavenumber, was tried: exact to
 1e-14, but as slow as the fluid solve in 2D and slower in 3D, memory-bound on the matrices.)
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections import OrderedDict
+from collections.abc import Callable, Hashable
+from typing import Generic, TypeVar
 
 import numpy as np
 
@@ -20,8 +24,37 @@ from biofilm_ib.plugin import Grid
 
 #: entries of the gather's index arrays at a time
 GATHER_ENTRIES = 2_000_000
+#: bytes of response tables kept (the newest is kept whatever its size): eight sizes of step
+#: of the 2D flow cell (17 MB each), three of the 3D mushroom (160 MB each)
+TABLE_MEMORY = 512 * 2**20
 
 Velocity = tuple[np.ndarray, ...]
+Kept = TypeVar("Kept")
+
+
+class Recent(Generic[Kept]):
+    """The arrays last made, by key, up to ``limit`` bytes in all (the newest is kept whatever
+    its size): what a change of step size would otherwise make again.  Recomputing gives the
+    same arrays, so keeping them changes no result."""
+
+    def __init__(self, limit: int):
+        self.limit = limit
+        self._kept: OrderedDict[Hashable, tuple[Kept, int]] = OrderedDict()
+
+    def get(self, key: Hashable) -> Kept | None:
+        """The value kept for ``key`` (now the newest), or ``None``."""
+        if key not in self._kept:
+            return None
+        self._kept.move_to_end(key)
+        return self._kept[key][0]
+
+    def put(self, key: Hashable, value: Kept, size: int) -> Kept:
+        """Keep ``value`` (``size`` bytes) for ``key``, dropping the oldest beyond the limit."""
+        self._kept[key] = (value, size)
+        self._kept.move_to_end(key)
+        while len(self._kept) > 1 and sum(s for _, s in self._kept.values()) > self.limit:
+            self._kept.popitem(last=False)
+        return value
 
 
 class ResponseTable:
@@ -36,7 +69,7 @@ class ResponseTable:
         self.shapes = [grid.velocity_shape(c) for c in range(grid.dim)]
         self.sizes = [int(np.prod(shape)) for shape in self.shapes]
         self.starts = np.cumsum([0, *self.sizes])
-        self._table: tuple[float, np.ndarray] | None = None
+        self._tables: Recent[np.ndarray] = Recent(TABLE_MEMORY)
         # every unknown's component and its node index along each array axis
         component, index = [], []
         for c, shape in enumerate(self.shapes):
@@ -54,9 +87,11 @@ class ResponseTable:
     def table(self, dt: float) -> np.ndarray:
         """``T[c, k]``: the response (all unknowns, ravelled and concatenated) to a unit force
         density on component ``c``'s face at index 0 along the periodic axes and ``k`` (the
-        ravelled index over the other axes) across the walls; computed once per ``dt``."""
-        if self._table is not None and self._table[0] == dt:
-            return self._table[1]
+        ravelled index over the other axes) across the walls; computed once per ``dt`` (kept
+        for the last few)."""
+        kept = self._tables.get(dt)
+        if kept is not None:
+            return kept
         g = self.grid
         table = np.zeros((g.dim, max(self._fixed_counts), int(self.starts[-1])))
         for c in range(g.dim):
@@ -68,8 +103,7 @@ class ResponseTable:
                 force = [np.zeros(s) for s in self.shapes]
                 force[c][tuple(where)] = 1.0
                 table[c, k] = np.concatenate([v.ravel() for v in self.response(tuple(force), dt)])
-        self._table = (dt, table)
-        return table
+        return self._tables.put(dt, table, table.nbytes)
 
     def fluid_block(self, unknowns: np.ndarray, dt: float) -> np.ndarray:
         """``R`` between ``unknowns`` (global indices), gathered from the table: the response
