@@ -68,6 +68,28 @@ def test_a_changing_step_halves_down_to_the_piece_s_first_and_no_further():
     assert timestep.shortened(0.08, 0.001, 4.0) == pytest.approx(0.005)
 
 
+def test_a_velocity_that_flips_and_grows_halves_the_step_and_one_that_flips_keeps_it():
+    """The signature of a mode the integrator leaves explicit (``oscillation.flips``): the
+    velocity change reverses the last one and grows.  Such a step is halved though the bounds
+    hold (the flipping particles are a few: their root mean square is small), and a step whose
+    velocity still flips, decaying, is not doubled."""
+    steady = np.full((50, 2), 1e-7)  # m/s: the bounds let the step double
+    assert timestep.followed(0.01, 1e-3, 1.0, H, steady, steady) == 0.02
+    last = np.zeros((50, 2))
+    last[0] = [1e-7, 0.0]  # one particle's velocity changed by +1e-7 m/s over the step before
+    flipping = steady.copy()
+    flipping[0] -= [2e-7, 0.0]  # ... and now by -2e-7 m/s: reversed, growing
+    assert timestep.followed(0.01, 1e-3, 1.0, H, flipping, steady, last=last) == 0.005
+    assert timestep.followed(0.01, 0.01, 1.0, H, flipping, steady, last=last) == 0.01
+    decaying = steady.copy()
+    decaying[0] -= [0.5e-7, 0.0]  # reversed, shrinking: stable at this step, not doubled
+    assert timestep.followed(0.01, 1e-3, 1.0, H, decaying, steady, last=last) == 0.01
+    # the same change, not reversing the last, doubles it; so does one below round-off
+    assert timestep.followed(0.01, 1e-3, 1.0, H, decaying, steady, last=-last) == 0.02
+    assert timestep.followed(0.01, 1e-3, 1.0, H, steady + 1e-20 * (flipping - steady), steady,
+                             last=1e-20 * last) == 0.02
+
+
 @pytest.mark.parametrize("overrides, follows", [
     ([], True),
     (["scene.fluid.advection=true"], False),          # the CFL bound holds the step

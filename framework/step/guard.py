@@ -10,10 +10,9 @@ After every step the guard looks for what precedes a blow-up, cheapest first:
 - **particles leaving the domain** through a channel's floor or ceiling (by more than a cell:
   the kernel's wall reflection takes a particle a little outside);
 - **links too stiff for this dt**: the explicit coupling's unstable mode makes the particles'
-  velocity increments ``dU^n = U^n - U^{n-1}`` reverse direction every step (their cosine below
-  ``-REVERSAL``) while growing (``|dU^n| > GROWTH |dU^{n-1}|``); ``STIFF_STEPS`` such steps in a
-  row, once the increments are above round-off (``NOISE`` cells per step), stop the run with the
-  step ``biofilm_ib.step.timestep`` would take for the current links.
+  velocity increments reverse direction every step while growing (``oscillation.flips``);
+  ``STIFF_STEPS`` such steps in a row stop the run with the step ``biofilm_ib.step.timestep``
+  would take for the current links.
 
 It also warns, once, when links are stretched to over twice their rest length and wider than
 the kernel's support: the kernels of their ends no longer overlap and fluid **leaks** through
@@ -32,7 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from biofilm_ib.step import timestep
+from biofilm_ib.step import oscillation, timestep
 from biofilm_ib.utils.errors import SimulationUnstable
 from biofilm_ib.utils.grid import CHANNEL
 
@@ -41,10 +40,6 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("biofilm_ib")
 
-#: the cosine between successive velocity increments below which they count as reversed
-REVERSAL = 0.5
-#: the growth of the increment per step that counts as growing
-GROWTH = 1.05
 #: reversed, growing steps in a row that stop the run (a start-up transient of stable modes
 #: can reverse and grow for a few steps: studies/stability saw up to 7)
 STIFF_STEPS = 10
@@ -53,8 +48,6 @@ STRETCH = 2.0
 #: a flow this many times faster than the fastest imposed speed (ceiling and drive) is
 #: driven by the links
 RUNAWAY = 10.0
-#: increments below this many cells per step are round-off, not an instability
-NOISE = 1e-6
 
 
 class Guard:
@@ -64,7 +57,6 @@ class Guard:
         self.sim = sim
         self.previous_velocity: np.ndarray | None = None
         self.previous_increment: np.ndarray | None = None
-        self.previous_size = 0.0  # the norm of ``previous_increment``
         #: reversed, growing steps in a row
         self.reversals = 0
         self.leak_warned = False
@@ -102,20 +94,16 @@ class Guard:
         velocity = report.particle_velocity
         if self.previous_velocity is not None and velocity.shape == self.previous_velocity.shape:
             increment = velocity - self.previous_velocity
-            size = math.sqrt(float(np.vdot(increment, increment)))
-            last, last_size = self.previous_increment, self.previous_size
+            last = self.previous_increment
             if last is not None and last.shape == increment.shape:
-                cosine = float(np.vdot(increment, last)) / max(size * last_size, 1e-300)
-                loud = max(float(increment.max()), -float(increment.min())) * report.dt \
-                    > NOISE * self.sim.grid.h
-                if loud and cosine < -REVERSAL and size > GROWTH * last_size:
+                if oscillation.flips(increment, last, report.dt, self.sim.grid.h):
                     self.reversals += 1
                 else:
                     self.reversals = 0
                 if self.reversals >= STIFF_STEPS:
                     self.fail(f"the particles' velocity reverses and grows every step "
                               f"({self.reversals} steps in a row)", cause="stiff")
-            self.previous_increment, self.previous_size = increment, size
+            self.previous_increment = increment
         self.previous_velocity = velocity
 
     def stretched(self, length: np.ndarray, rest: np.ndarray, links: np.ndarray) -> None:

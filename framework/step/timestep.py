@@ -51,7 +51,12 @@ step's displacement plus ``FOLLOW_ABSOLUTE`` cells (a relaxation of time ``tau``
 ``dt ~ 2 FOLLOW_RELATIVE tau``; the error and the displacement it is measured against are root
 mean squares over the particles: in a perturbed lattice a few particles hang by one link, free
 to turn, and flap in the flow far faster than the biofilm moves), and halves it (down to the
-piece's first step) where this step broke them; never beyond ``duration / MIN_STEPS``.  A step
+piece's first step) where this step broke them; never beyond ``duration / MIN_STEPS``.  Where
+the particles' velocity flips from one step to the next and grows (``oscillation.flips``: a
+mode the integrator leaves explicit, unstable at this step) the step is halved, and it is not
+doubled while the velocity still flips (measured: at 10 Pa in the flow cell, a chain of two
+particles hanging from the fitted Jeffreys colony by its 299 Pa s dashpot grew 8 % a step at
+0.2 ms and stopped the run; at 0.1 ms it is stable).  A step
 that lands on a switch of the schedule starts again from the piece's first step; one that would
 move a particle more than a cell (a fragment set free and carried off by the flow) is taken
 again, halved until its particles would move ``FOLLOW_CELLS`` (``shortened``), the State as it
@@ -74,6 +79,7 @@ import numpy as np
 
 from biofilm_ib.machinery.protocols import member
 from biofilm_ib.numerics.network import link_geometry
+from biofilm_ib.step import oscillation
 from biofilm_ib.utils.errors import ConfigWarning
 from biofilm_ib.utils.lid import OscillatingLid, StressLid
 from biofilm_ib.utils.state import Followed, State
@@ -364,16 +370,22 @@ def _unbounded(spec: RunSpec, sim: Inspected) -> bool:
 
 
 def followed(dt: float, first: float, ceiling: float, h: float, velocity: np.ndarray,
-             before: np.ndarray, taken: float | None = None) -> float:
+             before: np.ndarray, taken: float | None = None,
+             last: np.ndarray | None = None) -> float:
     """The size (s) of the step after one of ``dt`` (s; ``taken`` where it was shortened to land
     on a time) that moved the particles with ``velocity`` (m/s, ``n x dim``; ``before`` the
-    step's before it): halved while a step of ``dt`` exceeds the bounds of the module
-    docstring (never below ``first``, the piece's first step), else doubled where twice it
-    keeps them and does not exceed ``ceiling``; on cells of ``h`` (m).  At a step ``s`` the
-    displacement is ``s |U|`` and the velocity's change ``s |dU| / taken``, so the local error
-    is ``s**2 |dU| / (2 taken)``."""
+    step's before it, ``last`` the change of velocity over the step before that where known):
+    halved once where the velocity flips and grows (``oscillation.flips``), else halved while a
+    step of ``dt`` exceeds the bounds of the module docstring (never below ``first``, the
+    piece's first step), else doubled where twice it keeps them, does not exceed ``ceiling``
+    and the velocity does not flip; on cells of ``h`` (m).  At a step ``s`` the displacement is
+    ``s |U|`` and the velocity's change ``s |dU| / taken``, so the local error is
+    ``s**2 |dU| / (2 taken)``."""
+    increment = velocity - before
+    if oscillation.flips(increment, last, taken or dt, h):
+        return max(0.5 * dt, first)
     fastest = float(np.max(np.abs(velocity), initial=0.0))
-    speed, rate = _rms(velocity), _rms(velocity - before) / (taken or dt)
+    speed, rate = _rms(velocity), _rms(increment) / (taken or dt)
 
     def keeps(s: float) -> bool:
         error = 0.5 * s * s * rate
@@ -382,7 +394,8 @@ def followed(dt: float, first: float, ceiling: float, h: float, velocity: np.nda
 
     while dt > first and not keeps(dt):
         dt = max(0.5 * dt, first)
-    if 2.0 * dt <= ceiling * (1.0 + TIME_TOLERANCE) and keeps(2.0 * dt):
+    if 2.0 * dt <= ceiling * (1.0 + TIME_TOLERANCE) and keeps(2.0 * dt) \
+            and not oscillation.reversed_by(increment, last, taken or dt, h):
         dt *= 2.0
     return dt
 
@@ -407,11 +420,14 @@ def after_step(time_step: TimeStep, switches: list[float], state: State, report:
     first = time_step.at(t)
     tol = TIME_TOLERANCE * dt
     crossed = any(start + tol < s <= t + tol for s in switches)
-    size = first
+    size, increment = first, None
     if state.followed is not None and not crossed:
-        size = followed(dt, first, time_step.ceiling, h, velocity, state.followed.velocity,
-                        report.dt)
-    return Followed(size, np.array(velocity, dtype=float))
+        before = state.followed.velocity
+        size = followed(dt, first, time_step.ceiling, h, velocity, before, report.dt,
+                        state.followed.increment)
+        if before.shape == np.shape(velocity):
+            increment = np.asarray(velocity, dtype=float) - before
+    return Followed(size, np.array(velocity, dtype=float), increment)
 
 
 def _rms(velocity: np.ndarray) -> float:

@@ -43,10 +43,12 @@ class Followed:
     """The step ``dt: auto`` takes where it follows the particles (Stokes flow, an integrator
     stable in the links: ``biofilm_ib.step.timestep.followed``): its size (s), and the
     particles' velocity over the last step (m/s, ``n_particles x dim``), from which the next
-    step's size is chosen."""
+    step's size is chosen, and its change from the step before (m/s; ``None`` at a piece's first
+    step and in checkpoints written before it was kept)."""
 
     dt: float
     velocity: np.ndarray
+    increment: np.ndarray | None = None
 
 
 @dataclass
