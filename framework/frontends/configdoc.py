@@ -223,8 +223,10 @@ def _run_page(registry: Registry) -> str:
              f"fastest particle moves at most {timestep.FOLLOW_CELLS:g} cell a step and "
              "backward Euler's local error in the displacement stays within "
              f"{timestep.FOLLOW_RELATIVE:g} of the step's displacement, up to the resolution "
-             "bound; a step that would move a particle more than a cell is taken again "
-             "shorter.  The log names the largest step it may take."]
+             "bound; it is halved where the particles' velocity flips from step to step and "
+             "grows (a mode the integrator leaves explicit), and a step that would move a "
+             "particle more than a cell is taken again shorter.  The log names the largest "
+             "step it may take."]
     return "\n".join(lines) + "\n"
 
 
