@@ -123,6 +123,13 @@ def test_a_test_outside_the_instruments_range_is_named_in_one_line():
     three = ds.assign_attrs(dimensions=3)
     assert "|G*| = 1e+03 Pa outside the measured [0.1, 100] Pa in 3D" in \
         range_warning(three, stiff, keys)
+    # in 3D, the lattice against the grid: one as fine as the grid is measured to 10 kPa (the
+    # coarser one lets the gap's flow into its top planes), and the line names the fine scene
+    with_lattice = dataclasses.replace(keys, lattice="lat")
+    assert range_warning(three.assign_attrs(lat=0.943), stiff, with_lattice) is None
+    coarse = range_warning(three.assign_attrs(lat=1.414), stiff, with_lattice)
+    assert "[0.1, 100] Pa in 3D on a lattice coarser than the grid (d0 / h = 1.41" in coarse
+    assert "scene=shear_layer3d_fine" in coarse
 
 
 def test_the_figure_draws_a_negative_modulus_as_its_magnitude_with_its_own_marker():

@@ -67,6 +67,8 @@ class Keys:
     stress: str          #: attribute of a creep: the set stress (Pa)
     stress_until: str    #: attribute of a creep: when the stress was removed (s)
     gap_time: str        #: attribute: the gap's viscous time (H - b)^2 / nu (s)
+    #: attribute: the sample's lattice spacing over the grid's, d0 / h (1); None: not recorded
+    lattice: str | None = None
 
 
 @dataclass(frozen=True)
@@ -149,10 +151,12 @@ class InstrumentRange:
     omega_dt: float = 0.2
     #: the strain amplitude (1): above, the links are no longer linear; below, not measured
     strain: tuple[float, float] = (1e-9, 0.1)
-    #: ``|G*|`` (Pa) measured in 2D, and in 3D (where the coarser lattice reads a spurious
-    #: loss of 3.5 % of ``|G*|`` at 1 kPa)
+    #: ``|G*|`` (Pa) measured in 2D and in 3D on a lattice as fine as the grid ...
     modulus: tuple[float, float] = (0.1, 1e4)
-    modulus_3d: tuple[float, float] = (0.1, 100.0)
+    #: ... and in 3D on a coarser one (``d0 / h`` above ``fine_3d``: the gap's flow seeps
+    #: into its top planes, a loss of 3.5 % of ``|G*|`` at 1 kPa on shear_layer3d)
+    modulus_coarse_3d: tuple[float, float] = (0.1, 100.0)
+    fine_3d: float = 1.0
     #: what G' and G'' are resolved to, as a share of ``|G*|``: a smaller part (the water's
     #: ``omega mu`` beside a stiff sample) reads as scatter about zero, of either sign
     resolution: float = 0.02
@@ -180,10 +184,17 @@ def range_warning(ds: xr.Dataset, m: Moduli, keys: Keys,
         found.append(f"strain amplitude {m.strain_amplitude:.3g} outside [{low:g}, {high:g}] "
                      f"(scale scene.lid.U)")
     three = int(ds.attrs.get("dimensions", 2)) == 3
-    low, high = limits.modulus_3d if three else limits.modulus
+    lattice = ds.attrs.get(keys.lattice) if keys.lattice else None
+    coarse = three and (lattice is None or float(lattice) > limits.fine_3d * (1 + 1e-9))
+    low, high = limits.modulus_coarse_3d if coarse else limits.modulus
     if not low <= abs(complex(m.storage, m.loss)) <= high:
+        where = ""
+        if coarse:
+            where = (f" in 3D on a lattice coarser than the grid (d0 / h = {float(lattice):.3g}; "
+                     f"scene=shear_layer3d_fine is measured to {limits.modulus[1]:g} Pa)"
+                     if lattice is not None else " in 3D")
         found.append(f"|G*| = {abs(complex(m.storage, m.loss)):.3g} Pa outside the measured "
-                     f"[{low:g}, {high:g}] Pa{' in 3D' if three else ''}")
+                     f"[{low:g}, {high:g}] Pa{where}")
     for name, value in (("G'", m.storage), ("G''", m.loss)):
         if value < -limits.resolution * abs(complex(m.storage, m.loss)):
             found.append(f"{name} = {value:.4g} Pa is negative beyond the resolution, "

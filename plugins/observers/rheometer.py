@@ -37,7 +37,8 @@ correction is small; it is what keeps the gap's inertia out of the moduli.
 
 Series on the ``metrics`` time axis: ``sample_strain`` (1) and ``sample_momentum`` (Pa s);
 attributes ``rheometer_body``, ``rheometer_height`` (m), ``rheometer_particles``,
-``rheometer_band`` (1: the strain's shares of the height) and ``rheometer_gap_time`` (s):
+``rheometer_band`` (1: the strain's shares of the height), ``rheometer_lattice`` (1: the
+network's spacing over the grid's, ``d0 / h``) and ``rheometer_gap_time`` (s):
 ``(H - b)^2 / nu``, the gap's viscous time, over which its flow starts up in creep (the stress
 on the plate is the set one from the first step, on the sample it rises over that time) and against
 which the period is bounded in oscillation; with an oscillating ceiling ``rheometer_omega`` (rad
@@ -83,7 +84,7 @@ class Rheometer(Observer):
     keys = {"strain": "sample_strain", "momentum": "sample_momentum",
             "ceiling_stress": "ceiling_shear_stress", "omega": "rheometer_omega",
             "stress": "rheometer_stress", "stress_until": "rheometer_stress_until",
-            "gap_time": "rheometer_gap_time"}
+            "gap_time": "rheometer_gap_time", "lattice": "rheometer_lattice"}
 
     def __init__(self, run: RunContext,
                  body: Annotated[str | None, Doc("", "the sample (default: the first body "
@@ -162,6 +163,8 @@ class Rheometer(Observer):
         # to the period bounds the instrument's frequencies (biofilm_ib.results.rheology.RANGE)
         gap = sim.grid.lengths[-1] - self.height
         out[self.keys["gap_time"]] = gap * gap / sim.fluid.nu
+        # a 3D lattice coarser than the grid lets the gap's flow into its top planes
+        out[self.keys["lattice"]] = sim.network.d0 / sim.grid.h
         if isinstance(sim.spec.lid, OscillatingLid):
             out[self.keys["omega"]] = sim.spec.lid.omega
             out["rheometer_lid_amplitude"] = sim.spec.lid.amplitude

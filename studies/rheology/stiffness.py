@@ -33,29 +33,50 @@ MU = 998.3 * 1.004e-6  # Pa s, the water of the shear layers
 OMEGA = 63.0
 #: the layers: name -> the overrides that choose it
 LAYERS = {"2D affine": ["scene=shear_layer", "scene.network.perturbation=0"],
+          "2D fine affine": ["scene=shear_layer_fine", "scene.network.perturbation=0",
+                             "scene.network.coefficient=null"],
           "2D fine (calibrated)": ["scene=shear_layer_fine"],
-          "3D affine": ["scene=shear_layer3d", "scene.network.perturbation=0"]}
+          "3D affine": ["scene=shear_layer3d", "scene.network.perturbation=0"],
+          "3D fine affine": ["scene=shear_layer3d_fine", "scene.network.perturbation=0"]}
+#: the moduli (Pa) of the coarse 3D layer
+COARSE_3D = [10.0, 100.0, 1000.0]
+#: the 3D layers' sweeps run two jobs at a time
+PARALLEL = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]
+#: the fine layer's loss against its disorder: the lattice's random perturbation (shares of
+#: d0) at DISORDER_G Pa
+PERTURBATIONS = [0.0, 0.2, 0.4, 0.8]
+DISORDER_G = 10.0
 MAXWELL = {"G": 100.0, "relaxation_time": 0.05}
+#: run every sweep again (``--again``), not only those that did not run to their end
+AGAIN = False
 
 
 def oscillation(name: str, omegas: list[float], *overrides: str) -> tuple[xr.Dataset, float,
                                                                          str]:
     """One ``biofilm-ib-rheology oscillation`` sweep into ``runs/NAME``: its dataset, wall
-    time and command line."""
+    time and command line.  A sweep that ran to its end with the same command line is read,
+    not run again (``--again`` runs every one)."""
     folder = RUNS / name
-    shutil.rmtree(folder, ignore_errors=True)
     args = ["oscillation", "--omega", ",".join(f"{w:g}" for w in omegas), *overrides]
-    wall = command([*args, "--dir", folder], "biofilm-ib-rheology", capture=True).wall_s
+    line = "biofilm-ib-rheology " + " ".join(args)
+    done = folder / "command.txt"
+    if AGAIN or not (done.exists() and (folder / "rheology.nc").exists()
+                     and done.read_text().splitlines()[0] == line):
+        shutil.rmtree(folder, ignore_errors=True)
+        wall = command([*args, "--dir", folder], "biofilm-ib-rheology", capture=True).wall_s
+        done.write_text(f"{line}\n{wall}\n")
+    wall = float(done.read_text().splitlines()[1])
     with xr.open_dataset(folder / "rheology.nc", **OPEN) as ds:
-        return ds.load(), wall, "biofilm-ib-rheology " + " ".join(args)
+        return ds.load(), wall, line
 
 
 def hookean_rows(layer: str, moduli: list[float]) -> list[dict]:
     """A row per modulus of one layer: G' against G and G'' against the water's loss."""
-    name = layer.split()[0] + "_" + layer.split()[1]
+    name = "_".join(layer.replace("(", "").replace(")", "").split())
+    parallel = PARALLEL if layer.startswith("3D") else []
     ds, wall, line = oscillation(f"stiffness_{name}", [OMEGA], *LAYERS[layer],
                                  "integrator=implicit",
-                                 f"spring.G={','.join(f'{g:g}' for g in moduli)}")
+                                 f"spring.G={','.join(f'{g:g}' for g in moduli)}", *parallel)
     rows = []
     for i, G in enumerate(ds["spring.G"].values if "spring.G" in ds.coords else moduli):
         model = jeffreys_complex_modulus(OMEGA, float(G), mu=MU)
@@ -96,6 +117,23 @@ def maxwell_rows() -> list[dict]:
     return rows
 
 
+def disorder_rows() -> list[dict]:
+    """The calibrated fine layer at ``DISORDER_G`` with its lattice perturbed by each of
+    ``PERTURBATIONS``: where its loss beyond the water's comes from."""
+    ds, wall, line = oscillation(
+        "stiffness_disorder", [OMEGA], "scene=shear_layer_fine", "integrator=implicit",
+        f"spring.G={DISORDER_G:g}",
+        f"scene.network.perturbation={','.join(f'{v:g}' for v in PERTURBATIONS)}")
+    model = jeffreys_complex_modulus(OMEGA, DISORDER_G, mu=MU)
+    rows = []
+    for i, perturbation in enumerate(PERTURBATIONS):
+        row = measured(f"Hookean, 2D fine, perturbation {perturbation:g}", DISORDER_G, OMEGA,
+                       ds, i, model, wall / len(PERTURBATIONS), line)
+        row["perturbation"] = perturbation
+        rows.append(row)
+    return rows
+
+
 def markdown(frame: pd.DataFrame) -> str:
     shown = frame[["test", "G_Pa", "omega", "G_prime", "G_second", "model_G_second",
                    "G_prime_error", "G_second_error_of_G_star", "within", "wall_s"]].rename(
@@ -109,23 +147,53 @@ def markdown(frame: pd.DataFrame) -> str:
         "wall (s)": ".0f"})
 
 
+def moduli(layer: str, args: argparse.Namespace) -> list[float]:
+    """The moduli (Pa) a layer is tested at: ``--G`` in 2D, ``--G3d`` on the fine 3D layer,
+    and on the coarse one ``COARSE_3D`` (its seepage; beyond 1 kPa a 10 kPa test takes 20
+    minutes to show the same)."""
+    if layer == "3D affine":
+        return COARSE_3D
+    return args.G3d if layer.startswith("3D") else args.G
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--G", type=float, nargs="+", default=[10, 100, 1000, 10000],
                         help="moduli (Pa) of the 2D layers")
-    parser.add_argument("--G3d", type=float, nargs="+", default=[10, 100, 1000],
-                        help="moduli (Pa) of the 3D layer (10 kPa needs a 3D preconditioner: "
-                             "unpreconditioned it takes several hundred iterations a step)")
+    parser.add_argument("--G3d", type=float, nargs="+", default=[10, 100, 1000, 10000],
+                        help="moduli (Pa) of the fine 3D layer (unpreconditioned in 3D: the "
+                             "10 kPa one takes about 200 Krylov iterations a step)")
+    parser.add_argument("--layers", nargs="+", choices=list(LAYERS), default=list(LAYERS),
+                        help="the layers to run (the tables are written with all of them)")
+    parser.add_argument("--again", action="store_true",
+                        help="run every sweep again, also those that ran to their end")
     args = parser.parse_args()
+    global AGAIN
+    AGAIN = args.again
     RUNS.mkdir(exist_ok=True)
+    if set(args.layers) != set(LAYERS):
+        for layer in args.layers:
+            hookean_rows(layer, moduli(layer, args))
+        return
     rows = []
     for layer in LAYERS:
-        rows += hookean_rows(layer, args.G3d if layer.startswith("3D") else args.G)
+        rows += hookean_rows(layer, moduli(layer, args))
     rows += maxwell_rows()
     frame = pd.DataFrame(rows)
     frame["G_prime_error"] = frame["G_prime_error"].astype(float)
     print(write_table(frame, HERE / "stiffness.md", markdown(frame)), end="")
     print(f"{int(np.sum(frame.within))} of {len(frame)} within the issue's bounds")
+    disorder = pd.DataFrame(disorder_rows())
+    shown = disorder[["perturbation", "G_prime", "G_second", "model_G_second",
+                      "G_second_error_of_G_star", "wall_s"]].rename(columns={
+                          "G_prime": "G' (Pa)", "G_second": "G'' (Pa)",
+                          "model_G_second": "water's omega mu (Pa)", "wall_s": "wall (s)",
+                          "G_second_error_of_G_star": "(G'' - omega mu) / |G*|"})
+    print(write_table(disorder, HERE / "disorder.md", markdown_table(
+        shown, align="rrrrrr", formats={"perturbation": "g", "G' (Pa)": ".4g",
+                                       "G'' (Pa)": ".4g", "water's omega mu (Pa)": ".4g",
+                                       "(G'' - omega mu) / |G*|": "+.2%",
+                                       "wall (s)": ".0f"})), end="")
 
 
 if __name__ == "__main__":
