@@ -75,12 +75,12 @@ def main() -> None:
     shutil.copy(RUNS / "maxwell_sweep" / "rheology.png", HERE / "sweep.png")
     w = ds.frequency.values
     model = jeffreys_complex_modulus(w, 1.0, 0.0, 0.05, MU)
-    command = f"biofilm-ib-rheology oscillation --omega {omegas} {' '.join(maxwell)}"
+    line = f"biofilm-ib-rheology oscillation --omega {omegas} {' '.join(maxwell)}"
     for i, omega in enumerate(w):
         rows.append(row(f"Maxwell G' at omega = {omega:g}", ds.storage_modulus.values[i],
-                        model.real[i], wall, command))
+                        model.real[i], wall, line))
         rows.append(row(f"Maxwell G'' at omega = {omega:g}", ds.loss_modulus.values[i],
-                        model.imag[i], wall, command))
+                        model.imag[i], wall, line))
     # the crossover: where G' = G'' on the log-log interpolation of the sweep
     gap = np.log(ds.storage_modulus.values) - np.log(ds.loss_modulus.values)
     k = int(np.flatnonzero(np.diff(np.sign(gap)))[0])
@@ -88,34 +88,34 @@ def main() -> None:
     exact = np.exp(np.interp(0.0, (np.log(model.real) - np.log(model.imag))[k:k + 2],
                              np.log(w[k:k + 2])))
     rows.append(row("Maxwell crossover omega (the model's, interpolated alike)", crossing,
-                    exact, wall, command))
-    rows.append(row("Maxwell crossover omega lambda", crossing * 0.05, 1.0, wall, command))
+                    exact, wall, line))
+    rows.append(row("Maxwell crossover omega lambda", crossing * 0.05, 1.0, wall, line))
 
     # 2. Hookean G' in 2D and 3D, and the linear regime (four times the amplitude)
     hookean = ["spring.G=1", *AFFINE]
     for scene in ("shear_layer", "shear_layer3d"):
         ds, wall = rheology(f"hookean_{scene}", "oscillation", "--omega", "62.83",
                             f"scene={scene}", "scene.lid.U=6e-4,2.4e-3", *hookean)
-        command = (f"biofilm-ib-rheology oscillation --omega 62.83 scene={scene} "
+        line = (f"biofilm-ib-rheology oscillation --omega 62.83 scene={scene} "
                    f"scene.lid.U=6e-4,2.4e-3 {' '.join(hookean)}")
         rows.append(row(f"Hookean G' ({scene})", ds.storage_modulus.values[0], 1.0, wall,
-                        command))
+                        line))
         rows.append(row(f"Hookean G'' ({scene}): the water's omega mu",
-                        ds.loss_modulus.values[0], 62.83 * MU, wall, command))
+                        ds.loss_modulus.values[0], 62.83 * MU, wall, line))
         rows.append(row(f"Hookean G' at 4x the strain amplitude ({scene}; strains "
                         f"{ds.strain_amplitude.values[0]:.3g}, "
                         f"{ds.strain_amplitude.values[1]:.3g})",
                         ds.storage_modulus.values[1], ds.storage_modulus.values[0], wall,
-                        command))
+                        line))
 
     # 3. Kelvin-Voigt in oscillation (implicit: the stiff dashpot at the flow's step)
     kv = ["spring=jeffreys", "spring.G=1", "spring.viscosity=0.01",
           "spring.relaxation_time=1e12", "integrator=implicit", *AFFINE]
     ds, wall = rheology("kelvin_voigt", "oscillation", "--omega", "20", *kv)
-    command = f"biofilm-ib-rheology oscillation --omega 20 {' '.join(kv)}"
-    rows.append(row("Kelvin-Voigt G'", ds.storage_modulus.values[0], 1.0, wall, command))
+    line = f"biofilm-ib-rheology oscillation --omega 20 {' '.join(kv)}"
+    rows.append(row("Kelvin-Voigt G'", ds.storage_modulus.values[0], 1.0, wall, line))
     rows.append(row("Kelvin-Voigt G'' = omega (eta + mu)", ds.loss_modulus.values[0],
-                    20 * (0.01 + MU), wall, command))
+                    20 * (0.01 + MU), wall, line))
 
     # 4. creep and recovery against the closed forms (the calibrated, perturbed layer)
     for name, law, until, duration, extra in (
@@ -140,14 +140,14 @@ def main() -> None:
         start = 20 * float(ds.attrs["gap_time"])  # after the gap's start-up, and its restart
         late = (t > start) & ((t <= until) | (t > until + start) if until else True)
         deviation = np.abs(ds.compliance.values[0][late] / step[late] - 1.0).max()
-        command = f"biofilm-ib-rheology {' '.join(options)} {' '.join(law)}"
+        line = f"biofilm-ib-rheology {' '.join(options)} {' '.join(law)}"
         rows.append({"check": f"{name}: largest deviation of J from the closed form after "
                               f"the gap's start-up", "measured": deviation, "expected": 0.0,
-                     "deviation": deviation, "wall_s": wall, "command": command})
+                     "deviation": deviation, "wall_s": wall, "command": line})
         if until is not None:
             rows.append(row(f"{name}: recovered share of the strain",
                             ds.recovered_fraction.values[0], 1.0 / (1.0 + until / lam), wall,
-                            command))
+                            line))
 
     # 5. a long Hookean creep (3e6 mu / G) on the layer twice as fine as the grid: it holds
     # J = 1/G, where the d0 = h layer's strain wanders (studies/calibration/README.md)
@@ -155,14 +155,14 @@ def main() -> None:
                "integrator=implicit", "scene=shear_layer_fine", "dt=0.5"]
     ds, wall = rheology("long_hookean_creep", *options)
     t, J = ds.time.values, ds.compliance.values[0]
-    command = f"biofilm-ib-rheology {' '.join(options)}"
+    line = f"biofilm-ib-rheology {' '.join(options)}"
     rows.append(row("long Hookean creep (shear_layer_fine, G = 100 Pa, 30 s): J G at the end",
-                    J[-1] * 100.0, 1.0, wall, command))
+                    J[-1] * 100.0, 1.0, wall, line))
     late = t >= 2.0
     rows.append({"check": "long Hookean creep: the strain's drift from 2 s to 30 s",
                  "measured": J[late].max() / J[late].min() - 1.0, "expected": 0.0,
                  "deviation": J[late].max() / J[late].min() - 1.0, "wall_s": wall,
-                 "command": command})
+                 "command": line})
 
     # 6. the fit to the made creep data set, and the fitted law's simulated 20-minute creep
     if not args.skip_fit:
@@ -177,17 +177,17 @@ def main() -> None:
         table.to_csv(HERE / "fit_table.csv", index=False)
         fitted = dict(item.split("=") for item in
                       done.stdout.splitlines()[0].split(": ", 1)[1].split(" (")[0].split())
-        command = f"biofilm-ib-rheology fit studies/rheology/creep_data.csv {' '.join(FIT)}"
+        line = f"biofilm-ib-rheology fit studies/rheology/creep_data.csv {' '.join(FIT)}"
         for name, made in (("G", 10.0), ("viscosity", 300.0), ("relaxation_time", 1080.0)):
             rows.append(row(f"fit: {name} (the data set was made with {made:g})",
-                            float(fitted[name]), made, wall, command))
+                            float(fitted[name]), made, wall, line))
         for limit in (60.0, 1200.0):
             part = table[table.time_s <= limit]
             worst = float(np.abs(part.simulated_vs_data).max())
             rows.append({"check": f"fit: the fitted law's simulated creep against the data, "
                                   f"largest deviation up to {limit:g} s", "measured": worst,
                          "expected": 0.0, "deviation": worst, "wall_s": wall,
-                         "command": command})
+                         "command": line})
 
     frame = pd.DataFrame(rows)
     print(write_table(frame, HERE / "study.md", markdown(frame)), end="")
