@@ -123,11 +123,15 @@ def test_a_test_outside_the_instruments_range_is_named_in_one_line():
     three = ds.assign_attrs(dimensions=3)
     assert "|G*| = 1e+03 Pa outside the measured [0.1, 100] Pa in 3D" in \
         range_warning(three, stiff, keys)
-    # in 3D, the lattice against the grid: one as fine as the grid is measured to 10 kPa (the
+    # in 3D, the lattice against the grid: one as fine as the grid is measured to 1 kPa (the
     # coarser one lets the gap's flow into its top planes), and the line names the fine scene
     with_lattice = dataclasses.replace(keys, lattice="lat")
-    assert range_warning(three.assign_attrs(lat=0.943), stiff, with_lattice) is None
-    coarse = range_warning(three.assign_attrs(lat=1.414), stiff, with_lattice)
+    fine = dataclasses.replace(inside, storage=992.0, loss=5.1)  # shear_layer3d_fine, 1 kPa
+    assert range_warning(three.assign_attrs(lat=0.943), fine, with_lattice) is None
+    stiffer = dataclasses.replace(inside, storage=1e4, loss=416.0)
+    assert "outside the measured [0.1, 1000] Pa in 3D" in \
+        range_warning(three.assign_attrs(lat=0.943), stiffer, with_lattice)
+    coarse = range_warning(three.assign_attrs(lat=1.414), fine, with_lattice)
     assert "[0.1, 100] Pa in 3D on a lattice coarser than the grid (d0 / h = 1.41" in coarse
     assert "scene=shear_layer3d_fine" in coarse
 
@@ -259,6 +263,23 @@ def test_kelvin_voigt_creep_is_retarded_by_its_dashpot():
 def moduli_of(ds: xr.Dataset):
     assert ds.attrs["rheometer_omega"] > 0
     return oscillatory_moduli(ds)
+
+
+@pytest.mark.slow  # about 10 minutes on 2 cores (70 Krylov iterations a step, 21 600 particles)
+def test_a_stiff_3d_layer_as_fine_as_the_grid_reads_no_spurious_loss():
+    """Issue 31: at 1 kPa the 3D FCC layer at d0 = sqrt(2) h read G'' = 34.8 Pa, 3.5 % of
+    |G*| (the gap's flow seeping into its top planes; the same at half the step and at a
+    looser tolerance).  The layer at d0 = 0.94 h (``shear_layer3d_fine``) holds the flow out:
+    G' within 5 % of G and G'' within 2 % of |G*| of the model, the bounds of the 2D layer's
+    test above (measured: -0.8 % and +0.5 %)."""
+    omega, G = 63.0, 1000.0
+    cfg = biofilm_ib.compose([*BASE, "scene=shear_layer3d_fine", "scene.network.perturbation=0",
+                              "integrator=implicit", f"spring.G={G}",
+                              f"scene.lid.omega={omega}", "duration=${lid_periods:3}"])
+    m = oscillatory_moduli(biofilm_ib.run(cfg, progress=False))
+    expected = jeffreys_complex_modulus(omega, G, mu=MU)
+    assert m.storage == pytest.approx(expected.real, rel=0.05)
+    assert m.loss == pytest.approx(expected.imag, abs=0.02 * abs(expected))
 
 
 @pytest.mark.slow  # over 15 s: the default run stays under 10 minutes

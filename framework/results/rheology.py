@@ -151,8 +151,10 @@ class InstrumentRange:
     omega_dt: float = 0.2
     #: the strain amplitude (1): above, the links are no longer linear; below, not measured
     strain: tuple[float, float] = (1e-9, 0.1)
-    #: ``|G*|`` (Pa) measured in 2D and in 3D on a lattice as fine as the grid ...
+    #: ``|G*|`` (Pa) measured in 2D, in 3D on a lattice as fine as the grid (at 10 kPa a loss
+    #: of 4.2 % of ``|G*|`` on shear_layer3d_fine, not understood) ...
     modulus: tuple[float, float] = (0.1, 1e4)
+    modulus_3d: tuple[float, float] = (0.1, 1e3)
     #: ... and in 3D on a coarser one (``d0 / h`` above ``fine_3d``: the gap's flow seeps
     #: into its top planes, a loss of 3.5 % of ``|G*|`` at 1 kPa on shear_layer3d)
     modulus_coarse_3d: tuple[float, float] = (0.1, 100.0)
@@ -186,13 +188,13 @@ def range_warning(ds: xr.Dataset, m: Moduli, keys: Keys,
     three = int(ds.attrs.get("dimensions", 2)) == 3
     lattice = ds.attrs.get(keys.lattice) if keys.lattice else None
     coarse = three and (lattice is None or float(lattice) > limits.fine_3d * (1 + 1e-9))
-    low, high = limits.modulus_coarse_3d if coarse else limits.modulus
+    low, high = limits.modulus_coarse_3d if coarse else \
+        limits.modulus_3d if three else limits.modulus
     if not low <= abs(complex(m.storage, m.loss)) <= high:
-        where = ""
-        if coarse:
+        where = " in 3D" if three else ""
+        if coarse and lattice is not None:
             where = (f" in 3D on a lattice coarser than the grid (d0 / h = {float(lattice):.3g}; "
-                     f"scene=shear_layer3d_fine is measured to {limits.modulus[1]:g} Pa)"
-                     if lattice is not None else " in 3D")
+                     f"scene=shear_layer3d_fine is measured to {limits.modulus_3d[1]:g} Pa)")
         found.append(f"|G*| = {abs(complex(m.storage, m.loss)):.3g} Pa outside the measured "
                      f"[{low:g}, {high:g}] Pa{where}")
     for name, value in (("G'", m.storage), ("G''", m.loss)):

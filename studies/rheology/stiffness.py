@@ -1,16 +1,21 @@
 """The rheometer at the stiffness of real biofilms (issue 31): Hookean layers from 10 Pa to
-10 kPa in 2D (the affine layer and the calibrated fine one) and 3D, and a Maxwell layer at
-100 Pa at three frequencies around its crossover, against the continuum model::
+10 kPa in 2D (the affine layer at d0 = h, the fine affine one at d0 = h / 2 and the calibrated
+fine one, perturbed) and 3D (the fine affine layer at d0 = 0.94 h; the coarse one at d0 =
+sqrt(2) h to 1 kPa, where the gap's flow seeps into it), a Maxwell layer at 100 Pa at three
+frequencies around its crossover, against the continuum model, and the calibrated fine layer's
+loss against its lattice's disorder::
 
-    .venv/bin/python studies/rheology/stiffness.py [--G3d 10 100 1000]
+    .venv/bin/python studies/rheology/stiffness.py [--G3d 10 100 1000 10000] [--parts ...]
+        [--again]
 
 Every test runs through ``biofilm-ib-rheology oscillation`` at 63 rad/s (the Maxwell sweep at
 ``omega lambda`` = 0.32, 1 and 3.2), ``integrator=implicit`` at the flow's step, into folders
-under ``runs/`` (not committed); writes ``stiffness.csv`` and ``stiffness.md``.  The bounds are
-the issue's: G' within 5 % of G and G'' within 2 % of ``|G*|`` of the model (the water's
-``omega mu`` beside the Hookean layer), the Maxwell moduli within 10 %.  About 15 minutes on the
-2-core machine, most of it the 3D layer at 1 kPa (no preconditioner fits it in 3D: 90 Krylov
-iterations a step).
+under ``runs/`` (not committed; a sweep that ran to its end with the same command is read, not
+run again, unless ``--again``); writes ``stiffness.csv`` / ``stiffness.md`` and
+``disorder.csv`` / ``disorder.md``.  The bounds are the issue's: G' within 5 % of G and G''
+within 2 % of ``|G*|`` of the model (the water's ``omega mu`` beside the Hookean layer), the
+Maxwell moduli within 10 %.  About an hour on the 2-core machine, most of it the 3D layers (no
+preconditioner fits them: the fine layer at 10 kPa takes about 160 Krylov iterations a step).
 """
 
 from __future__ import annotations
@@ -163,27 +168,30 @@ def main() -> None:
     parser.add_argument("--G3d", type=float, nargs="+", default=[10, 100, 1000, 10000],
                         help="moduli (Pa) of the fine 3D layer (unpreconditioned in 3D: the "
                              "10 kPa one takes about 200 Krylov iterations a step)")
-    parser.add_argument("--layers", nargs="+", choices=list(LAYERS), default=list(LAYERS),
-                        help="the layers to run (the tables are written with all of them)")
+    parts = [*LAYERS, "Maxwell", "disorder"]
+    parser.add_argument("--parts", nargs="+", choices=parts, default=parts,
+                        help="run only these sweeps (the tables are written when all run)")
     parser.add_argument("--again", action="store_true",
                         help="run every sweep again, also those that ran to their end")
     args = parser.parse_args()
     global AGAIN
     AGAIN = args.again
     RUNS.mkdir(exist_ok=True)
-    if set(args.layers) != set(LAYERS):
-        for layer in args.layers:
-            hookean_rows(layer, moduli(layer, args))
+    rows, disorder = [], []
+    for part in args.parts:
+        if part == "Maxwell":
+            rows += maxwell_rows()
+        elif part == "disorder":
+            disorder = disorder_rows()
+        else:
+            rows += hookean_rows(part, moduli(part, args))
+    if set(args.parts) != set(parts):
         return
-    rows = []
-    for layer in LAYERS:
-        rows += hookean_rows(layer, moduli(layer, args))
-    rows += maxwell_rows()
     frame = pd.DataFrame(rows)
     frame["G_prime_error"] = frame["G_prime_error"].astype(float)
     print(write_table(frame, HERE / "stiffness.md", markdown(frame)), end="")
     print(f"{int(np.sum(frame.within))} of {len(frame)} within the issue's bounds")
-    disorder = pd.DataFrame(disorder_rows())
+    disorder = pd.DataFrame(disorder)
     shown = disorder[["perturbation", "G_prime", "G_second", "model_G_second",
                       "G_second_error_of_G_star", "wall_s"]].rename(columns={
                           "G_prime": "G' (Pa)", "G_second": "G'' (Pa)",

@@ -1,5 +1,5 @@
 """Issue 17's numbers: the virtual rheometer on the built-in laws, and a fit to a creep data
-set, in one command (about 40 minutes on the 2-core machine, most of it the fit's creep)::
+set, in one command (about 15 minutes on the 2-core machine)::
 
     .venv/bin/python studies/rheology/study.py [--skip-fit]
 
