@@ -40,7 +40,12 @@ def reversed_by(increment: np.ndarray, last: np.ndarray | None, dt: float, h: fl
     return loud and cosine < -REVERSAL
 
 
+def grows(increment: np.ndarray, last: np.ndarray) -> bool:
+    """Whether ``|increment| > GROWTH |last|``."""
+    return size(increment) > GROWTH * size(last)
+
+
 def flips(increment: np.ndarray, last: np.ndarray | None, dt: float, h: float) -> bool:
     """Whether ``increment`` reverses the ``last`` one and grows (``reversed_by`` and
-    ``|increment| > GROWTH |last|``): one step of an unstable mode."""
-    return reversed_by(increment, last, dt, h) and size(increment) > GROWTH * size(last)
+    ``grows``): one step of an unstable mode."""
+    return reversed_by(increment, last, dt, h) and grows(increment, last)

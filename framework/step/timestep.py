@@ -381,8 +381,14 @@ def followed(dt: float, first: float, ceiling: float, h: float, velocity: np.nda
     and the velocity does not flip; on cells of ``h`` (m).  At a step ``s`` the displacement is
     ``s |U|`` and the velocity's change ``s |dU| / taken``, so the local error is
     ``s**2 |dU| / (2 taken)``."""
-    increment = velocity - before
-    if oscillation.flips(increment, last, taken or dt, h):
+    return _followed(dt, first, ceiling, h, velocity, velocity - before, taken, last)
+
+
+def _followed(dt: float, first: float, ceiling: float, h: float, velocity: np.ndarray,
+              increment: np.ndarray, taken: float | None, last: np.ndarray | None) -> float:
+    """``followed`` with the velocity's change over the step, ``increment``, already taken."""
+    reversing = oscillation.reversed_by(increment, last, taken or dt, h)
+    if reversing and oscillation.grows(increment, last):  # flips: a mode unstable at this dt
         return max(0.5 * dt, first)
     fastest = float(np.max(np.abs(velocity), initial=0.0))
     speed, rate = _rms(velocity), _rms(increment) / (taken or dt)
@@ -394,8 +400,7 @@ def followed(dt: float, first: float, ceiling: float, h: float, velocity: np.nda
 
     while dt > first and not keeps(dt):
         dt = max(0.5 * dt, first)
-    if 2.0 * dt <= ceiling * (1.0 + TIME_TOLERANCE) and keeps(2.0 * dt) \
-            and not oscillation.reversed_by(increment, last, taken or dt, h):
+    if 2.0 * dt <= ceiling * (1.0 + TIME_TOLERANCE) and keeps(2.0 * dt) and not reversing:
         dt *= 2.0
     return dt
 
@@ -420,14 +425,13 @@ def after_step(time_step: TimeStep, switches: list[float], state: State, report:
     first = time_step.at(t)
     tol = TIME_TOLERANCE * dt
     crossed = any(start + tol < s <= t + tol for s in switches)
+    velocity = np.array(velocity, dtype=float)
     size, increment = first, None
     if state.followed is not None and not crossed:
-        before = state.followed.velocity
-        size = followed(dt, first, time_step.ceiling, h, velocity, before, report.dt,
-                        state.followed.increment)
-        if before.shape == np.shape(velocity):
-            increment = np.asarray(velocity, dtype=float) - before
-    return Followed(size, np.array(velocity, dtype=float), increment)
+        increment = velocity - state.followed.velocity
+        size = _followed(dt, first, time_step.ceiling, h, velocity, increment, report.dt,
+                         state.followed.increment)
+    return Followed(size, velocity, increment)
 
 
 def _rms(velocity: np.ndarray) -> float:
